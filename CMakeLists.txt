@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(pendulum VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Reinforcement learning for a cart-pendulum: simulated twin, rig daemon, agents")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# -march=native is worth 2-4x on the dense maths (DQN GEMMs, the integrator); it is on for a
+# local build and must be off for packages and cross builds (scripts/package.sh turns it off).
+option(PENDULUM_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(PENDULUM_BUILD_TESTS "Build the tests" ON)
+option(PENDULUM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+add_compile_options(-Wall -Wextra)
+if(PENDULUM_NATIVE AND NOT CMAKE_CROSSCOMPILING)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native PENDULUM_HAS_MARCH_NATIVE)
+  if(PENDULUM_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
+
+# Every dependency is a Debian package (scripts/bootstrap.sh installs them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf 3.21 REQUIRED MODULE)
+find_package(cppzmq REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)        # optional: the rig backend
+pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)    # optional: sd_notify
+if(PENDULUM_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Where the built programs are, for tests that run the real binaries.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_subdirectory(sim)
+add_subdirectory(proto)
+add_subdirectory(agents)
+add_subdirectory(lli)
+
+if(PENDULUM_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2.13 REQUIRED)
+  include(Catch)
+  add_subdirectory(tests)
+endif()
+
+install(DIRECTORY config/ DESTINATION share/pendulum/config)

@@ -1,0 +1,5 @@
+# The environments agents train in: the in-process twin, or pendulum-lli over ZeroMQ.
+add_library(pendulum_env src/make_environment.cpp)
+add_library(pendulum::env ALIAS pendulum_env)
+target_include_directories(pendulum_env PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pendulum_env PUBLIC pendulum::sim)

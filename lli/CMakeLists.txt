@@ -1,0 +1,6 @@
+# lli/: the pendulum-lli daemon. May depend on sim/ and proto/, never on agents/.
+foreach(sub hw core)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs (only the missing ones, quietly), then configures
+# and builds into ${PENDULUM_BUILD_DIR:-build}. Sourced by scripts/demo.sh and scripts/test.sh.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler
+  libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev catch2 libbenchmark-dev
+  libgpiod-dev libsystemd-dev systemd
+  python3 python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml
+  ${PENDULUM_EXTRA_PACKAGES:-}
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "bootstrap: installing ${missing[*]}" >&2
+  sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq >/dev/null || true
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+build="${PENDULUM_BUILD_DIR:-$root/build}"
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release ${PENDULUM_CMAKE_ARGS:-} >/dev/null
+fi
+cmake --build "$build" -j"$(nproc)" -- --no-print-directory >/dev/null || \
+  cmake --build "$build" -j1   # on failure, rebuild serially so the first error is readable
