@@ -1,0 +1,64 @@
+#pragma once
+// Strict YAML for pendulum-lli (the daemon may not use agents/common): every error names the file
+// and the key, and keys nobody read are refused. Backends (twin, rig) read their own section with
+// the same class, so a typo anywhere in the file is reported the same way.
+#include <yaml-cpp/yaml.h>
+
+#include <memory>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pendulum::lli {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Loads `file` and applies command-line overrides "a.b.c=value" (value parsed as YAML).
+YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides = {});
+
+// One mapping of the file; records the keys read so that finish() can refuse the others.
+class ConfigSection {
+ public:
+  ConfigSection(YAML::Node node, std::string file, std::string path = "");
+
+  template <class T>
+  T get(const std::string& key, const T& default_value) {
+    YAML::Node n = lookup(key);
+    return n ? convert<T>(n, key) : default_value;
+  }
+  template <class T>
+  T require(const std::string& key) {
+    YAML::Node n = lookup(key);
+    if (!n) fail(key, "is required");
+    return convert<T>(n, key);
+  }
+  bool has(const std::string& key) const;
+  ConfigSection child(const std::string& key);  // a missing section reads as empty
+  YAML::Node raw(const std::string& key);       // marks it read; for sections handed on
+  void finish() const;                          // throws ConfigError naming every unread key
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const;
+  std::string key_path(const std::string& key) const;
+  const std::string& file() const { return file_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  YAML::Node lookup(const std::string& key);
+  template <class T>
+  T convert(const YAML::Node& n, const std::string& key) {
+    try {
+      return n.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(key, "has a value of the wrong type: '" + YAML::Dump(n) + "'");
+    }
+  }
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+  std::shared_ptr<std::set<std::string>> read_;
+};
+
+}  // namespace pendulum::lli
