@@ -1,0 +1,125 @@
+#!/usr/bin/python3
+"""Sweep runner: one study file (config/studies/*.yaml) -> one job per (value, seed).
+
+  sweep.py plan   STUDY            list the jobs and their command lines
+  sweep.py run    STUDY [-j N]     run them here, N at a time, skipping complete run folders
+  sweep.py export STUDY            write a GNU parallel job list and a Slurm job-array script
+  sweep.py merge  STUDY            gather every run folder that exists into results.csv
+
+Jobs run from the repository root; run folders go to <out>/<study name>/<value>/seed<k>/.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from studies.results import collect, write_merged_csv  # noqa: E402
+from studies.runner import (LocalRunner, run_with_parallel, write_parallel_jobs,  # noqa: E402
+                            write_slurm_script)
+from studies.study import ROOT, StudyError, load_study  # noqa: E402
+
+
+def build_jobs(args):
+    study = load_study(args.study)
+    seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
+    jobs = study.jobs(Path(args.out), bin_dir=Path(args.bin_dir), program=args.program,
+                      steps=args.steps, extra_set=args.set, env=args.env, seeds=seeds)
+    if args.values:
+        wanted = set(args.values.split(","))
+        jobs = [j for j in jobs if j.value.label in wanted or j.value.slug in wanted]
+        if not jobs:
+            raise StudyError(f"--values {args.values}: none of the study's values "
+                             f"({', '.join(v.label for v in study.values)})")
+    return study, jobs
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("command", choices=["plan", "run", "export", "merge"])
+    ap.add_argument("study", help="a study file, e.g. config/studies/voltage.yaml")
+    ap.add_argument("--out", default="runs/studies",
+                    help="output root, relative to the repository root (default runs/studies)")
+    ap.add_argument("--bin-dir", default="build/bin", help="where the agent programs are")
+    ap.add_argument("--program", help="run this program instead of the study's agent")
+    ap.add_argument("--steps", type=int, help="step budget per job (overrides the study's)")
+    ap.add_argument("--seeds", help="comma-separated seeds (overrides the study's)")
+    ap.add_argument("--values", help="comma-separated subset of the study's values")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="extra override passed to every job")
+    ap.add_argument("--env", help="environment for every job: local or tcp://host:port")
+    ap.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1,
+                    help="jobs at once (default: the number of cores)")
+    ap.add_argument("--nice", type=int, default=0, help="run the jobs at this niceness")
+    ap.add_argument("--engine", choices=["local", "parallel"], default="local",
+                    help="run: with this runner's own pool, or through GNU parallel")
+    ap.add_argument("--slurm-time", default="04:00:00", help="export: Slurm --time per job")
+    ap.add_argument("--slurm-cpus", type=int, default=1, help="export: Slurm --cpus-per-task")
+    args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error("--jobs must be at least 1")
+
+    try:
+        study, jobs = build_jobs(args)
+    except StudyError as e:
+        print(f"sweep: {e}", file=sys.stderr)
+        return 2
+    base = ROOT / args.out / study.name
+
+    if args.command == "plan":
+        print(f"# {study.title}: {len(jobs)} jobs ({len(study.values)} values x "
+              f"{len({j.seed for j in jobs})} seeds), run from {ROOT}")
+        for j in jobs:
+            mark = "complete" if (ROOT / j.run_dir / "summary.json").is_file() else "todo"
+            print(f"{j.name}\t{mark}\t{j.shell_line()}")
+        if not (ROOT / study.config).is_file():
+            print(f"# warning: {study.config} does not exist yet", file=sys.stderr)
+        return 0
+
+    if args.command == "export":
+        jobs_file, slurm = base / "jobs.txt", base / "slurm.sh"
+        write_parallel_jobs(jobs, jobs_file)
+        write_slurm_script(jobs, slurm, study.name, time_limit=args.slurm_time,
+                           cpus_per_task=args.slurm_cpus)
+        rel = os.path.relpath(jobs_file, ROOT)
+        print(f"{len(jobs)} jobs written:\n"
+              f"  GNU parallel: cd {ROOT} && parallel --jobs {args.jobs} --joblog "
+              f"{os.path.relpath(base, ROOT)}/joblog < {rel}\n"
+              f"    (several machines with the repository at the same path: add "
+              f"--sshlogin host1,host2 --workdir {ROOT})\n"
+              f"  Slurm:        sbatch {slurm}\n"
+              f"  afterwards:   {sys.argv[0]} merge {args.study} --out {args.out}")
+        return 0
+
+    if args.command == "run":
+        if args.engine == "parallel":
+            jobs_file = base / "jobs.txt"
+            write_parallel_jobs(jobs, jobs_file)
+            rc = run_with_parallel(jobs_file, args.jobs, base / "joblog", nice=args.nice)
+        else:
+            try:
+                report = LocalRunner(args.jobs, nice=args.nice).run(jobs)
+            except KeyboardInterrupt:
+                return 130
+            rc = 1 if report["failed"] else 0
+        results = collect(jobs)
+        write_merged_csv(results, base / "results.csv")
+        done = sum(r.status == "complete" for r in results)
+        print(f"{done}/{len(results)} run folders complete; {base / 'results.csv'}")
+        return rc if rc else (0 if done == len(results) else 1)
+
+    results = collect(jobs)  # merge
+    write_merged_csv(results, base / "results.csv")
+    for r in results:
+        score = "" if r.best_score is None else f"{r.best_score:.3f}"
+        print(f"{r.job.name}\t{r.status}\t{score}\t{r.problem}")
+    done = sum(r.status == "complete" for r in results)
+    print(f"{done}/{len(results)} complete -> {base / 'results.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
