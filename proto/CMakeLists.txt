@@ -3,6 +3,11 @@
 # (modules in ${PENDULUM_PYTHON_PROTO_DIR}, i.e. <build>/python/pendulum/v1/*_pb2.py).
 file(GLOB PENDULUM_PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pendulum/v1/*.proto)
 
+set(PENDULUM_PYTHON_PROTO_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "generated Python modules")
+file(MAKE_DIRECTORY ${PENDULUM_PYTHON_PROTO_DIR})  # protoc does not create its output folder
+if(NOT PENDULUM_PROTO_FILES)
+  return()  # nothing to generate yet
+endif()
 add_library(pendulum_proto ${PENDULUM_PROTO_FILES})
 add_library(pendulum::proto ALIAS pendulum_proto)
 target_link_libraries(pendulum_proto PUBLIC protobuf::libprotobuf)
@@ -10,14 +15,11 @@ target_include_directories(pendulum_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 # Generated code is not ours to warn about.
 target_compile_options(pendulum_proto PRIVATE -w)
 protobuf_generate(TARGET pendulum_proto LANGUAGE cpp
-  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} APPEND_PATH
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 
-set(PENDULUM_PYTHON_PROTO_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "generated Python modules")
-if(PENDULUM_PROTO_FILES)
-  protobuf_generate(LANGUAGE python OUT_VAR PENDULUM_PY_PROTO
-    PROTOS ${PENDULUM_PROTO_FILES}
-    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} APPEND_PATH
-    PROTOC_OUT_DIR ${PENDULUM_PYTHON_PROTO_DIR})
-  add_custom_target(pendulum_proto_python ALL DEPENDS ${PENDULUM_PY_PROTO})
-endif()
+protobuf_generate(LANGUAGE python OUT_VAR PENDULUM_PY_PROTO
+  PROTOS ${PENDULUM_PROTO_FILES}
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${PENDULUM_PYTHON_PROTO_DIR})
+add_custom_target(pendulum_proto_python ALL DEPENDS ${PENDULUM_PY_PROTO})

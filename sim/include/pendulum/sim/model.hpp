@@ -12,10 +12,12 @@ double cart_force(const Parameters& p, double xdot, double voltage);
 // State derivative for a given total cart force [N].
 StateRate rate(const Parameters& p, const State& s, double force);
 
-// Integration accuracy of the full model (absolute and relative error per adaptive sub-step).
+// Error allowed per adaptive sub-step of the full model: |err_i| <= abs + rel * |y_i|.
+// The default keeps one 50 ms step within 1.4e-8 of the authors' LSODA solution (tests/sim
+// require 1e-7) at ~85 right-hand-side evaluations; tighter costs ~+10 evaluations per decade.
 struct IntegratorTolerance {
-  double abs = 1e-10;
-  double rel = 1e-10;
+  double abs = 5e-9;
+  double rel = 0.0;
 };
 
 struct StepStats {
