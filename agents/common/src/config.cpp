@@ -76,9 +76,9 @@ void ConfigMap::fail(const std::string& key, const std::string& message) const {
 
 YAML::Node ConfigMap::lookup(const std::string& key) {
   read_->insert(key);
-  if (!node_ || node_.IsNull()) return YAML::Node();
+  if (!node_ || node_.IsNull()) return YAML::Node(YAML::NodeType::Undefined);
   YAML::Node n = node_[key];
-  return n.IsDefined() && !n.IsNull() ? n : YAML::Node();
+  return n.IsDefined() && !n.IsNull() ? n : YAML::Node(YAML::NodeType::Undefined);
 }
 
 ConfigMap ConfigMap::child(const std::string& key) {
