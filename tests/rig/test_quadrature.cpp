@@ -1,0 +1,94 @@
+#include <catch2/catch.hpp>
+
+#include <cstdint>
+#include <random>
+
+#include "pendulum/lli/hw/fake_io.hpp"
+#include "pendulum/lli/hw/quadrature.hpp"
+
+using namespace pendulum::lli::hw;
+
+TEST_CASE("every legal transition counts one step in its direction", "[quadrature]") {
+  // Forward Gray sequence (bit 0 = A): 00 01 11 10.
+  const std::uint8_t seq[4] = {0b00, 0b01, 0b11, 0b10};
+  for (int start = 0; start < 4; ++start) {
+    QuadratureDecoder fwd(seq[start]);
+    fwd.on_state(seq[(start + 1) % 4]);
+    CHECK(fwd.count() == 1);
+    QuadratureDecoder back(seq[start]);
+    back.on_state(seq[(start + 3) % 4]);
+    CHECK(back.count() == -1);
+    CHECK(fwd.illegal() + back.illegal() + fwd.redundant() + back.redundant() == 0);
+  }
+}
+
+TEST_CASE("full revolutions both ways return to the start", "[quadrature]") {
+  QuadratureDecoder d(0);
+  for (int i = 1; i <= 2400; ++i) d.on_state(QuadratureDecoder::gray(i));
+  CHECK(d.count() == 2400);
+  for (int i = 2399; i >= -1200; --i) d.on_state(QuadratureDecoder::gray(i));
+  CHECK(d.count() == -1200);
+  CHECK(d.illegal() == 0);
+}
+
+TEST_CASE("illegal two-bit jumps are counted and do not move the count", "[quadrature]") {
+  const std::uint8_t pairs[4][2] = {{0b00, 0b11}, {0b11, 0b00}, {0b01, 0b10}, {0b10, 0b01}};
+  for (auto& p : pairs) {
+    QuadratureDecoder d(p[0]);
+    d.on_state(p[1]);
+    CHECK(d.count() == 0);
+    CHECK(d.illegal() == 1);
+    CHECK(d.state() == p[1]);  // re-synchronised to what the lines show now
+  }
+}
+
+TEST_CASE("edges: per-line events decode; a repeated level is a lost edge", "[quadrature]") {
+  QuadratureDecoder d(0);
+  // Forward: A up, B up, A down, B down.
+  d.on_edge(0, true);
+  d.on_edge(1, true);
+  d.on_edge(0, false);
+  d.on_edge(1, false);
+  CHECK(d.count() == 4);
+  d.on_edge(1, false);  // B "falls" again: an edge was lost in between
+  CHECK(d.redundant() == 1);
+  CHECK(d.count() == 4);
+}
+
+TEST_CASE("high edge rates: a million random-walk edges through the Encoder", "[quadrature]") {
+  FakeEdgeSource src;
+  src.initial = QuadratureDecoder::gray(0);
+  Encoder enc(src);
+  std::mt19937_64 rng(7);
+  std::int64_t truth = 0;
+  std::int64_t t = 0;
+  for (int batch = 0; batch < 100; ++batch) {
+    for (int i = 0; i < 10000; ++i) {
+      const std::uint8_t before = QuadratureDecoder::gray(truth);
+      truth += (rng() & 1) ? 1 : -1;
+      const std::uint8_t after = QuadratureDecoder::gray(truth);
+      const std::uint8_t changed = before ^ after;
+      src.pending.push_back({t += 500, static_cast<std::uint8_t>(changed == 1 ? 0 : 1),
+                             (after & changed) != 0});  // 2 MHz edge rate
+    }
+    enc.poll();
+  }
+  const EncoderReading r = enc.read();
+  CHECK(r.count == truth);
+  CHECK(r.edges == 1'000'000);
+  CHECK(r.healthy());
+}
+
+TEST_CASE("the decoding thread keeps up and stops", "[quadrature]") {
+  FakeEdgeSource src;  // not thread-safe, so fill before starting
+  for (int i = 1; i <= 5000; ++i) {
+    const std::uint8_t before = QuadratureDecoder::gray(i - 1), after = QuadratureDecoder::gray(i);
+    const std::uint8_t changed = before ^ after;
+    src.pending.push_back({i, static_cast<std::uint8_t>(changed == 1 ? 0 : 1), (after & changed) != 0});
+  }
+  Encoder enc(src);
+  enc.start_thread();
+  enc.stop_thread();  // joins after at least one drain
+  enc.poll();         // and the loop can drain the rest itself
+  CHECK(enc.read().count == 5000);
+}
