@@ -1,0 +1,70 @@
+#pragma once
+// The simulated twin backend: sim::TwinPlant (the same code an agent runs in-process, so that a
+// lockstep episode over the wire equals the in-process one bit for bit), plus an optional
+// actuator delay so that agents can rehearse the rig's latency.
+#include <array>
+#include <optional>
+#include <random>
+
+#include "pendulum/lli/backend.hpp"
+#include "pendulum/lli/config.hpp"
+#include "pendulum/sim/environment.hpp"
+
+namespace pendulum::lli {
+
+struct TwinConfig {
+  sim::Parameters model{};
+  double action_noise_percent = 0.0;
+  std::uint64_t seed = 1;          // action noise; a ResetRequest.noise_seed replaces it
+  double action_delay_s = 0.0;     // a written voltage reaches the plant this much later
+  double max_voltage = 12.0;       // V
+};
+
+// Section `twin:` {model: {kind, dt, ..., U}, action_noise_percent, seed, action_delay_s,
+// max_voltage}; unknown keys are refused.
+TwinConfig read_twin_config(ConfigSection section);
+
+// Reads a `model:`-style section (paper.md §1 names, `kind: full|basic`), validated.
+sim::Parameters read_model(ConfigSection section);
+
+class TwinBackend final : public Backend {
+ public:
+  explicit TwinBackend(const TwinConfig& config);
+  ~TwinBackend() override = default;
+
+  const BackendInfo& info() const override { return info_; }
+  BackendState state() const override { return state_; }
+  std::string fault_reason() const override { return fault_reason_; }  // "" unless fault
+  Status activate() override;
+  void deactivate() noexcept override;
+  Status clear_fault() override;
+  Status start_reset(const ResetRequest& request, ResetProgress& progress,
+                     Sample& reached) override;
+  Sample read(const Tick& tick) noexcept override;
+  void write(double voltage) noexcept override;
+
+  const sim::State& plant_state() const { return plant_.state(); }
+
+ private:
+  static constexpr std::size_t kMaxDelayPeriods = 64;
+  void advance_one_period() noexcept;
+  double delayed_voltage(std::size_t periods_back) const noexcept;
+
+  TwinConfig config_;
+  BackendInfo info_;
+  BackendState state_ = BackendState::inactive;
+  const char* fault_reason_ = "";  // static strings: set from read(), which must not allocate
+  sim::TwinPlant plant_;  // no delay: exactly what the agents' local environment runs
+  // With a delay d = n dt + f (0 <= f < dt): during a period the plant sees the voltage written
+  // n+1 periods ago for its first f seconds, then the one written n periods ago.
+  std::size_t delay_periods_ = 0;
+  double delay_fraction_s_ = 0.0;
+  std::optional<sim::Simulator> first_part_, second_part_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  std::array<double, kMaxDelayPeriods + 2> history_{};  // ring of written voltages, per period
+  std::size_t head_ = 0;
+  double written_ = 0.0;
+};
+
+}  // namespace pendulum::lli

@@ -1,0 +1,92 @@
+#include "pendulum/lli/config.hpp"
+
+#include <sstream>
+
+namespace pendulum::lli {
+
+YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(file + ": cannot read the configuration file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": " + e.what());
+  }
+  if (!root.IsMap()) throw ConfigError(file + ": the top level must be a mapping");
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw ConfigError("override '" + o + "': expected key.path=value");
+    std::vector<std::string> parts;
+    std::stringstream in(o.substr(0, eq));
+    for (std::string part; std::getline(in, part, '.');) parts.push_back(part);
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("override '" + o + "': " + e.what());
+    }
+    // yaml-cpp nodes are handles: walk with fresh handles so that no parent is rebound.
+    std::vector<YAML::Node> chain{root};
+    for (size_t i = 0; i + 1 < parts.size(); ++i) {
+      YAML::Node next = chain.back()[parts[i]];
+      if (!next.IsDefined() || next.IsNull()) {
+        chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+        next = chain.back()[parts[i]];
+      }
+      if (!next.IsMap())
+        throw ConfigError("override '" + o + "': '" + parts[i] + "' is not a section");
+      chain.push_back(next);
+    }
+    chain.back()[parts.back()] = value;
+  }
+  return root;
+}
+
+ConfigSection::ConfigSection(YAML::Node node, std::string file, std::string path)
+    : node_(node), file_(std::move(file)), path_(std::move(path)),
+      read_(std::make_shared<std::set<std::string>>()) {
+  if (node_ && !node_.IsNull() && !node_.IsMap())
+    throw ConfigError(file_ + ": '" + (path_.empty() ? "<top>" : path_) + "' must be a mapping");
+}
+
+std::string ConfigSection::key_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+void ConfigSection::fail(const std::string& key, const std::string& message) const {
+  throw ConfigError(file_ + ": key '" + key_path(key) + "' " + message);
+}
+
+bool ConfigSection::has(const std::string& key) const {
+  if (!node_ || !node_.IsMap()) return false;
+  const YAML::Node n = node_[key];
+  return n.IsDefined() && !n.IsNull();
+}
+
+YAML::Node ConfigSection::lookup(const std::string& key) {
+  read_->insert(key);
+  if (!node_ || !node_.IsMap()) return YAML::Node();
+  YAML::Node n = node_[key];
+  return n.IsDefined() && !n.IsNull() ? n : YAML::Node();
+}
+
+YAML::Node ConfigSection::raw(const std::string& key) { return lookup(key); }
+
+ConfigSection ConfigSection::child(const std::string& key) {
+  YAML::Node n = lookup(key);
+  return ConfigSection(n ? n : YAML::Node(YAML::NodeType::Map), file_, key_path(key));
+}
+
+void ConfigSection::finish() const {
+  if (!node_ || !node_.IsMap()) return;
+  std::string unknown;
+  for (const auto& kv : node_) {
+    const auto k = kv.first.as<std::string>();
+    if (!read_->count(k)) unknown += (unknown.empty() ? "'" : ", '") + key_path(k) + "'";
+  }
+  if (!unknown.empty()) throw ConfigError(file_ + ": unknown key(s) " + unknown);
+}
+
+}  // namespace pendulum::lli

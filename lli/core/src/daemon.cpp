@@ -1,0 +1,573 @@
+#include "pendulum/lli/daemon.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace pendulum::lli {
+namespace v1 = pendulum::v1;
+
+namespace {
+
+constexpr std::size_t kArenaBlockBytes = 64 * 1024;
+constexpr std::size_t kMaxPeers = 1024;
+
+v1::ErrorCode to_proto(Status::Code c) {
+  switch (c) {
+    case Status::Code::ok: return v1::ERROR_CODE_UNSPECIFIED;
+    case Status::Code::invalid_argument: return v1::ERROR_CODE_INVALID_ARGUMENT;
+    case Status::Code::unsupported: return v1::ERROR_CODE_UNSUPPORTED;
+    case Status::Code::fault: return v1::ERROR_CODE_FAULT;
+    case Status::Code::unavailable: return v1::ERROR_CODE_UNAVAILABLE;
+  }
+  return v1::ERROR_CODE_UNSPECIFIED;
+}
+
+bool finite(const sim::State& s) {
+  return std::isfinite(s.x) && std::isfinite(s.xdot) && std::isfinite(s.theta) &&
+         std::isfinite(s.thetadot);
+}
+
+// Routing ids are binary; logs show them in hex.
+std::string printable(std::string_view peer) {
+  static const char* hex = "0123456789abcdef";
+  std::string s;
+  for (unsigned char c : peer) {
+    s += hex[c >> 4];
+    s += hex[c & 15];
+  }
+  return s;
+}
+
+}  // namespace
+
+const char* to_string(Mode m) { return m == Mode::lockstep ? "lockstep" : "real_time"; }
+
+Daemon::Daemon(const DaemonConfig& config, std::unique_ptr<Backend> backend)
+    : config_(config), backend_(std::move(backend)) {
+  if (!backend_) throw std::invalid_argument("Daemon: no backend");
+  info_ = backend_->info();
+  dt_ns_ = std::llround(info_.dt * 1e9);
+  if (config_.mode == Mode::lockstep && !info_.lockstep)
+    throw std::runtime_error("mode lockstep: the " + info_.kind +
+                             " backend runs in real time only (set mode: real_time)");
+  if (!(config_.soft_limit > 0.0) || !(config_.soft_limit < info_.track_limit))
+    throw std::runtime_error("soft_limit_m = " + std::to_string(config_.soft_limit) +
+                             " must be > 0 and inside the backend's track limit " +
+                             std::to_string(info_.track_limit) + " m");
+  if (config_.watchdog_ticks < 1) throw std::runtime_error("watchdog.ticks must be >= 1");
+  const Status s = backend_->activate();
+  if (!s.ok()) throw std::runtime_error("the " + info_.kind + " backend did not start: " + s.message);
+  backend_->write(0.0);
+  pending_steps_.reserve(config_.max_pending_replies);
+  pending_reset_.reserve(4);
+  deferred_.reserve(config_.max_pending_replies + 4);
+  arena_block_ = std::make_unique<char[]>(kArenaBlockBytes);
+  google::protobuf::ArenaOptions options;
+  options.initial_block = arena_block_.get();
+  options.initial_block_size = kArenaBlockBytes;
+  arena_ = std::make_unique<google::protobuf::Arena>(options);
+  observation_env_.set_protocol_version(v1::PROTOCOL_VERSION_1);
+  observation_env_.mutable_observation()->mutable_state();
+  observation_env_.mutable_observation()->mutable_flags();
+  error_env_.set_protocol_version(v1::PROTOCOL_VERSION_1);
+  error_env_.mutable_error();
+  last_.timestamp_ns = 0;
+}
+
+Daemon::~Daemon() { shutdown(); }
+
+void Daemon::shutdown() noexcept {
+  if (shut_down_) return;
+  shut_down_ = true;
+  backend_->write(0.0);
+  backend_->deactivate();
+}
+
+// ---- the lease ----
+
+void Daemon::end_lease(const char* why, bool lost) {
+  if (!has_holder_) return;
+  const auto it = peers_.find(holder_);
+  spdlog::info("lease of client {} ended: {}",
+               it != peers_.end() && !it->second.name.empty() ? "'" + it->second.name + "'"
+                                                               : printable(holder_),
+               why);
+  has_holder_ = false;
+  holder_.clear();
+  command_valid_ = false;
+  command_voltage_ = 0.0;
+  watchdog_active_ = false;
+  if (lost) ++stats_.leases_lost;
+  // In real time the next tick writes 0 V anyway; writing now closes the gap until then.
+  backend_->write(0.0);
+}
+
+void Daemon::expire_lease(std::int64_t now_ns) {
+  if (has_holder_ && now_ns - lease_last_ns_ > config_.lease_timeout_ns)
+    end_lease("no request within lease timeout", true);
+}
+
+void Daemon::peer_disconnected(std::string_view peer) {
+  const std::string key(peer);
+  if (has_holder_ && holder_ == key) end_lease("client disconnected", true);
+  const auto it = peers_.find(key);
+  if (it != peers_.end()) {
+    spdlog::info("client {} disconnected",
+                 it->second.name.empty() ? printable(peer) : "'" + it->second.name + "'");
+    peers_.erase(it);
+  }
+}
+
+bool Daemon::lease_refusal(std::string_view peer, std::uint64_t id, std::string& reply) {
+  if (has_holder_ && holder_ == peer) return false;
+  if (has_holder_) {
+    const auto it = peers_.find(holder_);
+    const std::string who = it != peers_.end() && !it->second.name.empty()
+                                ? "'" + it->second.name + "'"
+                                : "another client";
+    return error_reply(id, v1::ERROR_CODE_BUSY,
+                       "the controller lease is held by " + who + "; you may observe", reply);
+  }
+  return error_reply(id, v1::ERROR_CODE_NOT_LEASE_HOLDER,
+                     "you do not hold the controller lease (free, expired or lost): send a "
+                     "ResetRequest first",
+                     reply);
+}
+
+// ---- replies ----
+
+bool Daemon::error_reply(std::uint64_t id, v1::ErrorCode code, std::string_view message,
+                         std::string& reply) {
+  ++stats_.errors;
+  error_env_.set_request_id(id);
+  auto* e = error_env_.mutable_error();
+  e->set_code(code);
+  e->set_message(std::string(message));
+  error_env_.SerializeToString(&reply);
+  spdlog::debug("error reply {}: {}", v1::ErrorCode_Name(code), message);
+  return true;
+}
+
+bool Daemon::status_error(std::uint64_t id, const Status& status, std::string& reply) {
+  return error_reply(id, to_proto(status.code), status.message, reply);
+}
+
+void Daemon::reject_malformed(std::string_view why, std::string& reply) {
+  ++stats_.requests;
+  ++stats_.malformed;
+  error_reply(0, v1::ERROR_CODE_MALFORMED, why, reply);
+}
+
+void Daemon::serialize_observation(std::uint64_t id, std::string& out) {
+  observation_env_.set_request_id(id);
+  auto* o = observation_env_.mutable_observation();
+  o->set_sequence(last_.sequence);
+  o->set_timestamp_ns(std::uint64_t(last_.timestamp_ns));
+  auto* s = o->mutable_state();
+  s->set_x(last_.state.x);
+  s->set_xdot(last_.state.xdot);
+  s->set_theta(last_.state.theta);
+  s->set_thetadot(last_.state.thetadot);
+  o->set_applied_voltage(last_.applied_voltage);
+  auto* f = o->mutable_flags();
+  f->set_limit_reached(last_.flags.limit_reached);
+  f->set_watchdog_fired(last_.flags.watchdog_fired);
+  f->set_fault_latched(last_.flags.fault_latched);
+  f->set_clipped_command(last_.flags.clipped_command);
+  f->set_lease_held(last_.flags.lease_held);
+  f->set_resetting(last_.flags.resetting);
+  observation_env_.SerializeToString(&out);
+}
+
+void Daemon::publish(const Observation& o) {
+  last_ = o;
+  telemetry_ready_ = true;
+}
+
+bool Daemon::take_telemetry(std::string& out) {
+  if (!telemetry_ready_) return false;
+  telemetry_ready_ = false;
+  serialize_observation(0, out);
+  return true;
+}
+
+void Daemon::answer_pending(std::vector<Pending>& pending) {
+  for (auto& p : pending) {
+    deferred_.emplace_back();
+    deferred_.back().peer = std::move(p.peer);
+    serialize_observation(p.request_id, deferred_.back().bytes);
+  }
+  pending.clear();
+}
+
+void Daemon::record_scheduler(std::uint64_t overruns, std::int64_t max_latency_ns) {
+  stats_.overruns = overruns;
+  stats_.max_tick_latency_ns = max_latency_ns;
+}
+
+void Daemon::note_fault() {
+  const bool fault = backend_->state() == BackendState::fault;
+  if (fault && !fault_noted_) spdlog::error("backend fault: {}", backend_->fault_reason());
+  if (!fault && fault_noted_) spdlog::info("backend fault cleared");
+  fault_noted_ = fault;
+}
+
+double Daemon::limit_command(double voltage, Flags& flags) const {
+  const double x = last_sample_.state.x;
+  if (std::fabs(x) > config_.soft_limit) {
+    flags.limit_reached = true;
+    // Outward = pushing further in the direction of x (positive voltage drives +x).
+    if (voltage * x > 0.0) {
+      flags.clipped_command = true;
+      return 0.0;
+    }
+  }
+  return voltage;
+}
+
+// ---- requests ----
+
+bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t now_ns,
+                    std::string& reply) {
+  ++stats_.requests;
+  expire_lease(now_ns);
+  if (bytes.size() > config_.max_request_bytes) {
+    ++stats_.oversized;
+    return error_reply(0, v1::ERROR_CODE_OVERSIZED,
+                       "request of " + std::to_string(bytes.size()) +
+                           " bytes exceeds max_request_bytes = " +
+                           std::to_string(config_.max_request_bytes),
+                       reply);
+  }
+  arena_->Reset();
+  auto* req = google::protobuf::Arena::CreateMessage<v1::Envelope>(arena_.get());
+  if (!req->ParseFromArray(bytes.data(), int(bytes.size()))) {
+    ++stats_.malformed;
+    return error_reply(0, v1::ERROR_CODE_MALFORMED, "not a decodable pendulum.v1.Envelope", reply);
+  }
+  const std::uint64_t id = req->request_id();
+  if (req->protocol_version() != v1::PROTOCOL_VERSION_1) {
+    if (req->protocol_version() == 0 && req->body_case() == v1::Envelope::BODY_NOT_SET) {
+      ++stats_.malformed;
+      return error_reply(id, v1::ERROR_CODE_MALFORMED,
+                         "not a pendulum.v1.Envelope (no protocol_version, no body)", reply);
+    }
+    ++stats_.unsupported_version;
+    return error_reply(id, v1::ERROR_CODE_UNSUPPORTED_VERSION,
+                       "protocol_version " + std::to_string(req->protocol_version()) +
+                           " is not supported; this daemon speaks 1",
+                       reply);
+  }
+  if (peers_.size() >= kMaxPeers && !peers_.count(std::string(peer))) {
+    // Bounded memory under a flood of connections: forget idle peers' request ids.
+    for (auto it = peers_.begin(); it != peers_.end();)
+      it = (has_holder_ && it->first == holder_) ? std::next(it) : peers_.erase(it);
+  }
+  Peer& p = peers_[std::string(peer)];
+  if (p.has_request_id && id <= p.last_request_id) {
+    ++stats_.out_of_order;
+    return error_reply(id, v1::ERROR_CODE_OUT_OF_ORDER,
+                       "request_id " + std::to_string(id) + " is not greater than the previous " +
+                           std::to_string(p.last_request_id),
+                       reply);
+  }
+  p.has_request_id = true;
+  p.last_request_id = id;
+  if (has_holder_ && holder_ == peer) lease_last_ns_ = now_ns;
+
+  switch (req->body_case()) {
+    case v1::Envelope::kHello:
+      return on_hello(peer, id, req->hello(), reply);
+    case v1::Envelope::kReset:
+      return on_reset(peer, id, req->reset(), now_ns, reply);
+    case v1::Envelope::kStep:
+      return on_step(peer, id, req->step(), reply);
+    case v1::Envelope::kObserve:
+      serialize_observation(id, reply);
+      return true;
+    case v1::Envelope::kRelease: {
+      if (has_holder_ && holder_ == peer) end_lease("released", false);
+      v1::Envelope env;
+      env.set_protocol_version(v1::PROTOCOL_VERSION_1);
+      env.set_request_id(id);
+      env.mutable_released();
+      env.SerializeToString(&reply);
+      return true;
+    }
+    case v1::Envelope::kStatsRequest:
+      return on_stats(id, reply);
+    case v1::Envelope::BODY_NOT_SET:
+      ++stats_.malformed;
+      return error_reply(id, v1::ERROR_CODE_MALFORMED, "the envelope has no (known) body", reply);
+    default:
+      return error_reply(id, v1::ERROR_CODE_NOT_A_REQUEST,
+                         "a reply or telemetry body was sent as a request", reply);
+  }
+}
+
+bool Daemon::on_hello(std::string_view peer, std::uint64_t id, const v1::Hello& hello,
+                      std::string& reply) {
+  Peer& p = peers_[std::string(peer)];
+  if (p.name.empty() || p.name != hello.client_name()) {
+    p.name = hello.client_name().substr(0, 64);
+    spdlog::info("client '{}' ({}) connected", p.name, printable(peer));
+  }
+  v1::Envelope env;
+  env.set_protocol_version(v1::PROTOCOL_VERSION_1);
+  env.set_request_id(id);
+  auto* i = env.mutable_info();
+  i->set_backend(info_.kind == "rig" ? v1::BACKEND_KIND_RIG : v1::BACKEND_KIND_TWIN);
+  i->set_mode(config_.mode == Mode::lockstep ? v1::MODE_LOCKSTEP : v1::MODE_REAL_TIME);
+  i->set_protocol_version(v1::PROTOCOL_VERSION_1);
+  i->set_build_version(config_.build_version);
+  i->set_dt(info_.dt);
+  i->set_amplitude(info_.amplitude);
+  i->set_max_voltage(info_.max_voltage);
+  i->set_soft_limit(config_.soft_limit);
+  i->set_track_limit(info_.track_limit);
+  i->set_arbitrary_reset(info_.arbitrary_reset);
+  i->set_watchdog_ticks(config_.watchdog_ticks);
+  i->set_lease_timeout_ms(std::uint32_t(config_.lease_timeout_ns / 1'000'000));
+  i->set_telemetry_endpoint(config_.telemetry_endpoint);
+  if (info_.model) {
+    const sim::Parameters& m = *info_.model;
+    auto* mp = i->mutable_model();
+    mp->set_kind(std::string(sim::to_string(m.model)));
+    mp->set_dt(m.dt);
+    mp->set_m_cart(m.M_cart);
+    mp->set_m_pole(m.m_pole);
+    mp->set_g(m.g);
+    mp->set_omega(m.omega);
+    mp->set_inv_tau(m.inv_tau);
+    mp->set_ku_over_tau(m.kU_over_tau);
+    mp->set_f_c(m.f_c);
+    mp->set_f_d(m.f_d);
+    mp->set_k_nu(m.k_nu);
+    mp->set_u(m.U);
+    mp->set_dry_sharpness(m.dry_sharpness);
+    mp->set_action_noise_percent(info_.action_noise_percent);
+    mp->set_action_delay_s(info_.action_delay_s);
+  }
+  i->set_lease_held_by_you(has_holder_ && holder_ == peer);
+  i->set_lease_held_by_other(has_holder_ && holder_ != peer);
+  env.SerializeToString(&reply);
+  return true;
+}
+
+bool Daemon::on_reset(std::string_view peer, std::uint64_t id, const v1::ResetRequest& r,
+                      std::int64_t now_ns, std::string& reply) {
+  if (has_holder_ && holder_ != peer) return lease_refusal(peer, id, reply);
+  if (resetting_)
+    return error_reply(id, v1::ERROR_CODE_UNAVAILABLE, "a reset is already in progress", reply);
+  ResetRequest request;
+  if (r.start_case() == v1::ResetRequest::kState) {
+    if (!info_.arbitrary_reset)
+      return error_reply(id, v1::ERROR_CODE_UNSUPPORTED,
+                         "the " + info_.kind + " backend resets only from rest (from_rest)", reply);
+    request.kind = ResetRequest::Kind::state;
+    request.start = {r.state().x(), r.state().xdot(), r.state().theta(), r.state().thetadot()};
+    if (!finite(request.start))
+      return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT, "start state is not finite", reply);
+  }
+  if (r.has_noise_seed()) request.noise_seed = r.noise_seed();
+  if (!has_holder_) {
+    has_holder_ = true;
+    holder_.assign(peer);
+    ++stats_.leases_granted;
+    const auto it = peers_.find(holder_);
+    spdlog::info("lease granted to client {}",
+                 it != peers_.end() && !it->second.name.empty() ? "'" + it->second.name + "'"
+                                                                 : printable(peer));
+  }
+  lease_last_ns_ = now_ns;
+  command_valid_ = false;
+  command_voltage_ = 0.0;
+  watchdog_active_ = false;
+  backend_->write(0.0);
+
+  ResetProgress progress = ResetProgress::done;
+  Sample reached{};
+  const Status s = backend_->start_reset(request, progress, reached);
+  note_fault();
+  if (!s.ok()) return status_error(id, s, reply);
+  Observation o;
+  o.flags.lease_held = true;
+  if (progress == ResetProgress::in_progress) {
+    if (config_.mode == Mode::real_time) {
+      resetting_ = true;
+      pending_reset_.push_back({std::string(peer), id});
+      return false;
+    }
+    // Lockstep (the twin): run the backend's reset procedure to completion right now.
+    for (int i = 0; i < 1'000'000 && progress == ResetProgress::in_progress; ++i) {
+      sim_time_ns_ += dt_ns_;
+      reached = backend_->read(Tick{sim_time_ns_, sequence_, 1});
+      double v = 0.0;
+      progress = backend_->reset_tick(reached, v);
+      backend_->write(v);
+    }
+    if (progress != ResetProgress::done)
+      return error_reply(id, v1::ERROR_CODE_UNAVAILABLE, "the backend's reset did not finish",
+                         reply);
+    backend_->write(0.0);
+  }
+  last_sample_ = reached;
+  o.sequence = sequence_;
+  o.timestamp_ns = config_.mode == Mode::lockstep ? sim_time_ns_ : now_ns;
+  o.state = reached.state;
+  o.applied_voltage = 0.0;
+  publish(o);
+  serialize_observation(id, reply);
+  return true;
+}
+
+bool Daemon::on_step(std::string_view peer, std::uint64_t id, const v1::StepRequest& s,
+                     std::string& reply) {
+  if (!has_holder_ || holder_ != peer) return lease_refusal(peer, id, reply);
+  if (resetting_)
+    return error_reply(id, v1::ERROR_CODE_UNAVAILABLE, "a reset is in progress", reply);
+  if (backend_->state() == BackendState::fault)
+    return error_reply(id, v1::ERROR_CODE_FAULT,
+                       "fault latched: " + backend_->fault_reason() + " (send a ResetRequest)",
+                       reply);
+  double voltage = 0.0;
+  bool clipped = false;
+  switch (s.command_case()) {
+    case v1::StepRequest::kActionIndex:
+      if (s.action_index() < 0 || s.action_index() >= sim::kActionCount)
+        return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT,
+                           "action_index " + std::to_string(s.action_index()) + " not in 0..2",
+                           reply);
+      voltage = sim::action_sign(s.action_index()) * info_.amplitude;
+      break;
+    case v1::StepRequest::kVoltage:
+      voltage = s.voltage();
+      if (!std::isfinite(voltage))
+        return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT, "voltage is not finite", reply);
+      if (std::fabs(voltage) > info_.max_voltage) {
+        voltage = std::copysign(info_.max_voltage, voltage);
+        clipped = true;
+      }
+      break;
+    default:
+      return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT,
+                         "StepRequest has no command (action_index or voltage)", reply);
+  }
+
+  if (config_.mode == Mode::real_time) {
+    if (pending_steps_.size() >= config_.max_pending_replies)
+      return error_reply(id, v1::ERROR_CODE_OVERLOADED,
+                         "too many steps waiting for the next tick", reply);
+    command_valid_ = true;
+    command_voltage_ = voltage;
+    command_clipped_ = clipped;
+    command_sequence_ = sequence_;
+    pending_steps_.push_back({std::string(peer), id});
+    return false;
+  }
+
+  // Lockstep: exactly one dt with this command held.
+  Observation o;
+  o.flags.clipped_command = clipped;
+  o.flags.lease_held = true;
+  voltage = limit_command(voltage, o.flags);
+  backend_->write(voltage);
+  sim_time_ns_ += dt_ns_;
+  last_sample_ = backend_->read(Tick{sim_time_ns_, sequence_, 1});
+  note_fault();
+  if (backend_->state() == BackendState::fault) {
+    o.flags.fault_latched = true;
+    backend_->write(0.0);
+  }
+  ++stats_.ticks;
+  o.sequence = sequence_++;
+  o.timestamp_ns = sim_time_ns_;
+  o.state = last_sample_.state;
+  o.applied_voltage = voltage;
+  publish(o);
+  serialize_observation(id, reply);
+  return true;
+}
+
+bool Daemon::on_stats(std::uint64_t id, std::string& reply) {
+  v1::Envelope env;
+  env.set_protocol_version(v1::PROTOCOL_VERSION_1);
+  env.set_request_id(id);
+  auto* st = env.mutable_stats();
+  st->set_requests(stats_.requests);
+  st->set_errors(stats_.errors);
+  st->set_malformed(stats_.malformed);
+  st->set_oversized(stats_.oversized);
+  st->set_unsupported_version(stats_.unsupported_version);
+  st->set_out_of_order(stats_.out_of_order);
+  st->set_ticks(stats_.ticks);
+  st->set_overruns(stats_.overruns);
+  st->set_watchdog_fired(stats_.watchdog_fired);
+  st->set_leases_granted(stats_.leases_granted);
+  st->set_leases_lost(stats_.leases_lost);
+  st->set_max_tick_latency_ns(std::uint64_t(std::max<std::int64_t>(0, stats_.max_tick_latency_ns)));
+  env.SerializeToString(&reply);
+  return true;
+}
+
+// ---- real time ----
+
+void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
+  expire_lease(now_ns);
+  last_sample_ = backend_->read(Tick{now_ns, sequence_, periods});
+  note_fault();
+  Observation o;
+  o.flags.lease_held = has_holder_;
+  double v = 0.0;
+  bool reset_done = false;
+  if (resetting_) {
+    o.flags.resetting = true;
+    if (backend_->reset_tick(last_sample_, v) == ResetProgress::done) {
+      resetting_ = false;
+      reset_done = true;
+      o.flags.resetting = false;
+      v = 0.0;
+    }
+  } else if (has_holder_ && command_valid_) {
+    // The watchdog: a command is applied at most watchdog_ticks ticks, counted from the first
+    // tick that applies it.
+    if (sequence_ - command_sequence_ >= config_.watchdog_ticks) {
+      o.flags.watchdog_fired = true;
+      o.flags.clipped_command = command_voltage_ != 0.0;
+      if (!watchdog_active_) {
+        watchdog_active_ = true;
+        ++stats_.watchdog_fired;
+      }
+    } else {
+      watchdog_active_ = false;
+      v = command_voltage_;
+      o.flags.clipped_command = command_clipped_;
+    }
+  }
+  v = limit_command(v, o.flags);
+  if (backend_->state() == BackendState::fault) {
+    o.flags.fault_latched = true;
+    o.flags.clipped_command = o.flags.clipped_command || v != 0.0;
+    v = 0.0;
+  }
+  backend_->write(v);
+  ++stats_.ticks;
+  o.sequence = sequence_++;
+  o.timestamp_ns = now_ns;
+  o.state = last_sample_.state;
+  o.applied_voltage = v;
+  publish(o);
+  answer_pending(pending_steps_);
+  if (reset_done) answer_pending(pending_reset_);
+}
+
+std::string handle_request_bytes(Daemon& daemon, std::string_view request) {
+  std::string reply;
+  daemon.handle("fuzz", request, 0, reply);
+  daemon.deferred_replies().clear();
+  return reply;
+}
+
+}  // namespace pendulum::lli

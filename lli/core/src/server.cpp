@@ -1,0 +1,319 @@
+#include "pendulum/lli/server.hpp"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+namespace pendulum::lli {
+
+// ---- settings ----
+
+Settings read_settings(const YAML::Node& root, const std::string& file) {
+  Settings s;
+  s.config_file = file;
+  ConfigSection top(root, file);
+  s.backend = top.get<std::string>("backend", s.backend);
+  if (s.backend != "twin" && s.backend != "rig") top.fail("backend", "must be 'twin' or 'rig'");
+  // Both backend sections may live in one file; only the chosen one is read (by its factory).
+  YAML::Node twin = top.raw("twin"), rig = top.raw("rig");
+  s.backend_section = s.backend == "twin" ? twin : rig;
+  if (!s.backend_section) s.backend_section = YAML::Node(YAML::NodeType::Map);
+
+  const auto mode = top.get<std::string>("mode", "lockstep");
+  if (mode == "lockstep") s.daemon.mode = Mode::lockstep;
+  else if (mode == "real_time") s.daemon.mode = Mode::real_time;
+  else top.fail("mode", "must be 'lockstep' or 'real_time'");
+
+  ConfigSection control = top.child("control");
+  s.server.control_endpoint = control.get<std::string>("endpoint", s.server.control_endpoint);
+  s.daemon.max_request_bytes =
+      control.get<std::size_t>("max_request_bytes", s.daemon.max_request_bytes);
+  if (s.daemon.max_request_bytes < 64 || s.daemon.max_request_bytes > s.server.max_message_bytes)
+    control.fail("max_request_bytes", "must be in 64 .. 1048576");
+  s.server.heartbeat_ms = control.get<int>("heartbeat_ms", s.server.heartbeat_ms);
+  if (s.server.heartbeat_ms < 0) control.fail("heartbeat_ms", "must be >= 0 (0: off)");
+  control.finish();
+
+  ConfigSection telemetry = top.child("telemetry");
+  s.server.telemetry_endpoint =
+      telemetry.get<std::string>("endpoint", s.server.telemetry_endpoint);
+  s.server.lockstep_telemetry = telemetry.get<bool>("lockstep", s.server.lockstep_telemetry);
+  telemetry.finish();
+
+  ConfigSection lease = top.child("lease");
+  const auto lease_ms = lease.get<std::int64_t>("timeout_ms", s.daemon.lease_timeout_ns / 1'000'000);
+  if (lease_ms < 1 || lease_ms > 3'600'000) lease.fail("timeout_ms", "must be in 1 .. 3600000");
+  s.daemon.lease_timeout_ns = lease_ms * 1'000'000;
+  lease.finish();
+
+  ConfigSection watchdog = top.child("watchdog");
+  const auto ticks = watchdog.get<int>("ticks", int(s.daemon.watchdog_ticks));
+  if (ticks < 1 || ticks > 1000) watchdog.fail("ticks", "must be in 1 .. 1000");
+  s.daemon.watchdog_ticks = std::uint32_t(ticks);
+  s.daemon.max_pending_replies =
+      watchdog.get<std::size_t>("max_pending_steps", s.daemon.max_pending_replies);
+  watchdog.finish();
+
+  s.daemon.soft_limit = top.get<double>("soft_limit_m", s.daemon.soft_limit);
+  if (!(s.daemon.soft_limit > 0.0) || !std::isfinite(s.daemon.soft_limit))
+    top.fail("soft_limit_m", "must be finite and > 0");
+
+  ConfigSection log = top.child("log");
+  s.log_level = log.get<std::string>("level", s.log_level);
+  if (spdlog::level::from_str(s.log_level) == spdlog::level::off && s.log_level != "off")
+    log.fail("level", "must be one of trace, debug, info, warn, error, critical, off");
+  s.server.stats_interval_s = log.get<double>("stats_interval_s", s.server.stats_interval_s);
+  if (!(s.server.stats_interval_s >= 0.0)) log.fail("stats_interval_s", "must be >= 0");
+  log.finish();
+
+  ConfigSection rt = top.child("realtime");
+  s.realtime.priority = rt.get<int>("priority", s.realtime.priority);
+  if (s.realtime.priority < 0 || s.realtime.priority > 99) rt.fail("priority", "must be in 0 .. 99");
+  s.realtime.lock_memory = rt.get<bool>("lock_memory", s.realtime.lock_memory);
+  rt.finish();
+
+  top.finish();
+  return s;
+}
+
+// ---- server ----
+
+namespace {
+
+constexpr int kMaxMessagesPerWake = 256;
+
+std::int64_t ms_to_ns(std::int64_t ms) { return ms * 1'000'000; }
+
+void write_ready_file(const std::string& path, const std::string& control,
+                      const std::string& telemetry) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << "control_endpoint=" << control << "\ntelemetry_endpoint=" << telemetry
+        << "\npid=" << ::getpid() << "\n";
+    if (!out) throw std::runtime_error(tmp + ": cannot write the ready file");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error(path + ": cannot write the ready file");
+}
+
+void bind_or_explain(zmq::socket_t& s, const std::string& endpoint, const char* what) {
+  try {
+    s.bind(endpoint);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error(std::string("cannot bind the ") + what + " socket to '" + endpoint +
+                             "': " + e.what());
+  }
+}
+
+}  // namespace
+
+Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context)
+    : config_(config), daemon_(daemon), clock_(clock),
+      control_(context, zmq::socket_type::router), telemetry_(context, zmq::socket_type::pub),
+      monitor_(context, zmq::socket_type::pair) {
+  control_.set(zmq::sockopt::linger, 0);
+  control_.set(zmq::sockopt::maxmsgsize, std::int64_t(config_.max_message_bytes));
+  control_.set(zmq::sockopt::sndhwm, 1000);
+  if (config_.heartbeat_ms > 0) {
+    control_.set(zmq::sockopt::heartbeat_ivl, config_.heartbeat_ms);
+    control_.set(zmq::sockopt::heartbeat_timeout, 3 * config_.heartbeat_ms);
+  }
+  telemetry_.set(zmq::sockopt::linger, 0);
+  telemetry_.set(zmq::sockopt::sndhwm, 100);  // a slow observer loses samples, never blocks us
+
+  // Disconnects end the lease: watch the control socket's connections.
+  const std::string monitor_address =
+      "inproc://pendulum-lli-monitor-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
+  if (zmq_socket_monitor(control_.handle(), monitor_address.c_str(),
+                         ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED) != 0)
+    throw std::runtime_error("cannot monitor the control socket");
+  monitor_.connect(monitor_address);
+
+  bind_or_explain(control_, config_.control_endpoint, "control");
+  bind_or_explain(telemetry_, config_.telemetry_endpoint, "telemetry");
+  control_endpoint_ = control_.get(zmq::sockopt::last_endpoint);
+  telemetry_endpoint_ = telemetry_.get(zmq::sockopt::last_endpoint);
+  daemon_.set_telemetry_endpoint(telemetry_endpoint_);
+  if (!config_.ready_file.empty())
+    write_ready_file(config_.ready_file, control_endpoint_, telemetry_endpoint_);
+  frames_.reserve(8);
+  reply_.reserve(512);
+  telemetry_buffer_.reserve(256);
+}
+
+Server::~Server() {
+  zmq_socket_monitor(control_.handle(), nullptr, 0);
+}
+
+void Server::drain_monitor() {
+  for (;;) {
+    zmq::message_t event, address;
+    if (!monitor_.recv(event, zmq::recv_flags::dontwait)) return;
+    if (event.more()) (void)monitor_.recv(address, zmq::recv_flags::dontwait);
+    if (event.size() < 6) continue;
+    std::uint16_t id;
+    std::int32_t fd;
+    std::memcpy(&id, event.data(), 2);
+    std::memcpy(&fd, static_cast<const char*>(event.data()) + 2, 4);
+    if (id == ZMQ_EVENT_ACCEPTED) {
+      spdlog::debug("connection accepted on {} (fd {})", address.to_string(), fd);
+    } else if (id == ZMQ_EVENT_DISCONNECTED) {
+      const auto it = peer_of_fd_.find(fd);
+      if (it != peer_of_fd_.end()) {
+        daemon_.peer_disconnected(it->second);
+        peer_of_fd_.erase(it);
+      } else {
+        spdlog::debug("connection closed (fd {}) before any request", fd);
+      }
+    }
+  }
+}
+
+void Server::send_reply(const zmq::message_t& id, bool delimiter, const std::string& bytes) {
+  // Unknown or vanished peers are dropped by the ROUTER; a full pipe too (dontwait): the daemon
+  // never blocks on a client.
+  zmq::message_t id_copy(id.data(), id.size());
+  if (!control_.send(id_copy, zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return;
+  if (delimiter) (void)control_.send(zmq::message_t(), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+  (void)control_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
+}
+
+void Server::send_deferred() {
+  auto& replies = daemon_.deferred_replies();
+  for (const auto& r : replies) {
+    zmq::message_t id(r.peer.data(), r.peer.size());
+    // Deferred replies are only ever to DEALER-style peers or REQ peers; REQ needs the empty
+    // delimiter, which the daemon does not know, so REQ clients should not use real-time steps.
+    send_reply(id, false, r.bytes);
+  }
+  replies.clear();
+}
+
+void Server::publish_telemetry() {
+  if (daemon_.take_telemetry(telemetry_buffer_))
+    (void)telemetry_.send(zmq::buffer(telemetry_buffer_), zmq::send_flags::dontwait);
+}
+
+void Server::serve_ready(int max_messages, std::int64_t now_ns) {
+  for (int n = 0; n < max_messages; ++n) {
+    frames_.clear();
+    zmq::message_t id;
+    if (!control_.recv(id, zmq::recv_flags::dontwait)) return;
+    bool more = id.more();
+    while (more) {
+      frames_.emplace_back();
+      if (!control_.recv(frames_.back(), zmq::recv_flags::dontwait)) break;
+      more = frames_.back().more();
+    }
+    // One payload frame (DEALER), or an empty delimiter then one frame (REQ).
+    bool delimiter = false;
+    const zmq::message_t* payload = nullptr;
+    if (frames_.size() == 1) {
+      payload = &frames_[0];
+    } else if (frames_.size() == 2 && frames_[0].size() == 0) {
+      delimiter = true;
+      payload = &frames_[1];
+    }
+    if (!payload) {
+      daemon_.reject_malformed("expected one frame holding one Envelope, got " +
+                                   std::to_string(frames_.size()),
+                               reply_);
+      send_reply(id, false, reply_);
+      continue;
+    }
+    const std::string peer(static_cast<const char*>(id.data()), id.size());
+    const int fd = zmq_msg_get(const_cast<zmq_msg_t*>(payload->handle()), ZMQ_SRCFD);
+    if (fd >= 0) {
+      auto it = peer_of_fd_.find(fd);
+      if (it == peer_of_fd_.end()) peer_of_fd_.emplace(fd, peer);
+      else if (it->second != peer) it->second = peer;
+    }
+    const std::string_view bytes(static_cast<const char*>(payload->data()), payload->size());
+    if (daemon_.handle(peer, bytes, now_ns, reply_)) send_reply(id, delimiter, reply_);
+    send_deferred();
+    if (daemon_.config().mode == Mode::lockstep && config_.lockstep_telemetry) publish_telemetry();
+  }
+}
+
+void Server::log_stats(std::int64_t now_ns, bool force) {
+  if (config_.stats_interval_s <= 0.0 && !force) return;
+  if (!force && now_ns - last_stats_ns_ < std::int64_t(config_.stats_interval_s * 1e9)) return;
+  last_stats_ns_ = now_ns;
+  const DaemonStats& s = daemon_.stats();
+  if (!force && s.requests == last_logged_.requests && s.ticks == last_logged_.ticks) return;
+  spdlog::info(
+      "stats: {} requests ({} errors: {} malformed, {} oversized, {} bad version, {} out of "
+      "order), {} periods, {} overruns, max lateness {:.1f} us, watchdog fired {}x, leases {} "
+      "granted / {} lost, lease {}",
+      s.requests, s.errors, s.malformed, s.oversized, s.unsupported_version, s.out_of_order,
+      s.ticks, s.overruns, double(s.max_tick_latency_ns) / 1e3, s.watchdog_fired,
+      s.leases_granted, s.leases_lost, daemon_.lease_held() ? "held" : "free");
+  last_logged_ = s;
+}
+
+void Server::run(const std::atomic<bool>& stop) {
+  last_stats_ns_ = clock_.now_ns();
+  if (daemon_.config().mode == Mode::lockstep) run_lockstep(stop);
+  else run_real_time(stop);
+  log_stats(clock_.now_ns(), true);
+}
+
+void Server::run_lockstep(const std::atomic<bool>& stop) {
+  std::vector<zmq::pollitem_t> items{{control_.handle(), 0, ZMQ_POLLIN, 0},
+                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0}};
+  while (!stop.load(std::memory_order_relaxed)) {
+    try {
+      zmq::poll(items, std::chrono::milliseconds(100));
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;
+      throw;
+    }
+    const std::int64_t now = clock_.now_ns();
+    if (items[1].revents & ZMQ_POLLIN) drain_monitor();
+    if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, now);
+    daemon_.expire_lease(clock_.now_ns());
+    log_stats(now);
+  }
+}
+
+void Server::run_real_time(const std::atomic<bool>& stop) {
+  const std::int64_t period = std::llround(daemon_.backend().info().dt * 1e9);
+  // Requests are served until this close to a deadline, then we sleep precisely to it.
+  const std::int64_t margin = std::min<std::int64_t>(ms_to_ns(1), period / 4);
+  TickScheduler scheduler(period, clock_.now_ns());
+  std::vector<zmq::pollitem_t> items{{control_.handle(), 0, ZMQ_POLLIN, 0},
+                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0}};
+  while (!stop.load(std::memory_order_relaxed)) {
+    for (;;) {
+      const std::int64_t remaining = scheduler.next_deadline() - clock_.now_ns();
+      if (remaining <= margin || stop.load(std::memory_order_relaxed)) break;
+      try {
+        zmq::poll(items, std::chrono::milliseconds((remaining - margin) / 1'000'000));
+      } catch (const zmq::error_t& e) {
+        if (e.num() == EINTR) continue;
+        throw;
+      }
+      if (items[1].revents & ZMQ_POLLIN) drain_monitor();
+      if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, clock_.now_ns());
+    }
+    if (stop.load(std::memory_order_relaxed)) break;
+    while (!clock_.sleep_until(scheduler.next_deadline()))
+      if (stop.load(std::memory_order_relaxed)) return;
+    const std::int64_t now = clock_.now_ns();
+    const std::uint32_t periods = scheduler.on_wake(now);
+    daemon_.tick(now, periods);
+    send_deferred();
+    publish_telemetry();
+    scheduler.after_tick(clock_.now_ns());
+    daemon_.record_scheduler(scheduler.overruns(), scheduler.max_lateness_ns());
+    log_stats(now);
+  }
+}
+
+}  // namespace pendulum::lli

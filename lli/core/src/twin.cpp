@@ -1,0 +1,182 @@
+#include "pendulum/lli/twin.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace pendulum::lli {
+
+sim::Parameters read_model(ConfigSection section) {
+  sim::Parameters p;
+  if (section.has("kind")) {
+    const auto kind = section.get<std::string>("kind", "full");
+    try {
+      p = kind == "basic" ? sim::basic_model_parameters() : sim::Parameters{};
+      p.model = sim::parse_model_kind(kind);
+    } catch (const std::invalid_argument& e) {
+      section.fail("kind", e.what());
+    }
+  }
+  for (const auto& name : sim::parameter_names())
+    sim::set_parameter(p, name, section.get<double>(name, sim::get_parameter(p, name)));
+  section.finish();
+  try {
+    sim::validate(p);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(section.file() + ": " + e.what() + " (in section '" + section.path() + "')");
+  }
+  return p;
+}
+
+TwinConfig read_twin_config(ConfigSection section) {
+  TwinConfig c;
+  c.model = read_model(section.child("model"));
+  c.action_noise_percent = section.get<double>("action_noise_percent", c.action_noise_percent);
+  if (!(c.action_noise_percent >= 0.0) || !std::isfinite(c.action_noise_percent))
+    section.fail("action_noise_percent", "must be finite and >= 0");
+  c.seed = section.get<std::uint64_t>("seed", c.seed);
+  c.action_delay_s = section.get<double>("action_delay_s", c.action_delay_s);
+  if (!(c.action_delay_s >= 0.0) || !std::isfinite(c.action_delay_s))
+    section.fail("action_delay_s", "must be finite and >= 0");
+  c.max_voltage = section.get<double>("max_voltage", std::fmax(12.0, c.model.U));
+  if (!(c.max_voltage >= c.model.U) || !std::isfinite(c.max_voltage))
+    section.fail("max_voltage", "must be finite and >= model.U");
+  section.finish();
+  return c;
+}
+
+TwinBackend::TwinBackend(const TwinConfig& config)
+    : config_(config), plant_(config.model, config.action_noise_percent, config.seed),
+      rng_(config.seed) {
+  const double dt = config.model.dt;
+  delay_periods_ = std::size_t(std::floor(config.action_delay_s / dt + 1e-12));
+  delay_fraction_s_ = config.action_delay_s - double(delay_periods_) * dt;
+  if (delay_fraction_s_ < 1e-12 * dt) delay_fraction_s_ = 0.0;
+  if (delay_periods_ > kMaxDelayPeriods)
+    throw ConfigError("twin.action_delay_s = " + std::to_string(config.action_delay_s) +
+                      ": at most " + std::to_string(kMaxDelayPeriods) + " periods");
+  if (delay_fraction_s_ > 0.0) {
+    sim::Parameters a = config.model, b = config.model;
+    a.dt = delay_fraction_s_;
+    b.dt = dt - delay_fraction_s_;
+    first_part_.emplace(a);
+    second_part_.emplace(b);
+  }
+  info_.kind = "twin";
+  info_.description = "simulated twin (" + std::string(sim::to_string(config.model.model)) +
+                      " model, U = " + std::to_string(config.model.U) + " V, action noise " +
+                      std::to_string(config.action_noise_percent) + " %, delay " +
+                      std::to_string(config.action_delay_s) + " s)";
+  info_.dt = dt;
+  info_.amplitude = config.model.U;
+  info_.max_voltage = config.max_voltage;
+  info_.lockstep = true;
+  info_.arbitrary_reset = true;
+  info_.model = config.model;
+  info_.action_noise_percent = config.action_noise_percent;
+  info_.action_delay_s = config.action_delay_s;
+}
+
+Status TwinBackend::activate() {
+  if (state_ == BackendState::fault) return Status::error(Status::Code::fault, fault_reason_);
+  state_ = BackendState::active;
+  return Status::success();
+}
+
+void TwinBackend::deactivate() noexcept {
+  written_ = 0.0;
+  history_.fill(0.0);
+  state_ = BackendState::inactive;
+}
+
+Status TwinBackend::clear_fault() {
+  if (state_ != BackendState::fault) return Status::success();
+  // The only twin fault is a non-finite state; a reset replaces it, so the fault can go.
+  fault_reason_ = "";
+  state_ = BackendState::active;
+  return Status::success();
+}
+
+Status TwinBackend::start_reset(const ResetRequest& request, ResetProgress& progress,
+                                Sample& reached) {
+  sim::State start{};
+  if (request.kind == ResetRequest::Kind::state) {
+    start = request.start;
+    if (!std::isfinite(start.x) || !std::isfinite(start.xdot) || !std::isfinite(start.theta) ||
+        !std::isfinite(start.thetadot))
+      return Status::error(Status::Code::invalid_argument, "start state is not finite");
+  }
+  if (state_ == BackendState::fault) {
+    const Status s = clear_fault();
+    if (!s.ok()) return s;
+  }
+  if (request.noise_seed) {
+    plant_ = sim::TwinPlant(config_.model, config_.action_noise_percent, *request.noise_seed);
+    rng_.seed(*request.noise_seed);
+    normal_.reset();
+  }
+  written_ = 0.0;
+  history_.fill(0.0);
+  reached.state = plant_.reset(start);
+  reached.limit_switch = false;
+  progress = ResetProgress::done;
+  return Status::success();
+}
+
+double TwinBackend::delayed_voltage(std::size_t periods_back) const noexcept {
+  const std::size_t n = history_.size();
+  return history_[(head_ + n - periods_back % n) % n];
+}
+
+void TwinBackend::advance_one_period() noexcept {
+  if (config_.action_delay_s == 0.0) {
+    plant_.step_voltage(written_);
+    return;
+  }
+  head_ = (head_ + 1) % history_.size();
+  history_[head_] = written_;
+  const double noise = config_.action_noise_percent > 0.0
+                           ? config_.action_noise_percent / 100.0 * normal_(rng_)
+                           : 0.0;
+  sim::State s = plant_.state();
+  if (delay_fraction_s_ > 0.0) {
+    s = first_part_->step(s, delayed_voltage(delay_periods_ + 1), noise);
+    s = second_part_->step(s, delayed_voltage(delay_periods_), noise);
+  } else {
+    s = plant_.simulator().step(s, delayed_voltage(delay_periods_), noise);
+  }
+  plant_.reset(s);
+}
+
+Sample TwinBackend::read(const Tick& tick) noexcept {
+  if (state_ == BackendState::active) {
+    for (std::uint32_t i = 0; i < tick.periods; ++i) advance_one_period();
+    const sim::State& s = plant_.state();
+    if (!std::isfinite(s.x) || !std::isfinite(s.xdot) || !std::isfinite(s.theta) ||
+        !std::isfinite(s.thetadot)) {
+      state_ = BackendState::fault;
+      fault_reason_ = "the simulated state is not finite";
+      written_ = 0.0;
+    }
+  }
+  return {plant_.state(), false};
+}
+
+void TwinBackend::write(double voltage) noexcept {
+  written_ = state_ == BackendState::active ? voltage : 0.0;
+}
+
+std::unique_ptr<Backend> make_twin_backend(const YAML::Node& section, const BackendContext& ctx) {
+  return std::make_unique<TwinBackend>(
+      read_twin_config(ConfigSection(section, ctx.config_file, ctx.section)));
+}
+
+const char* to_string(BackendState s) {
+  switch (s) {
+    case BackendState::inactive: return "inactive";
+    case BackendState::active: return "active";
+    case BackendState::fault: return "fault";
+  }
+  return "?";
+}
+
+}  // namespace pendulum::lli
