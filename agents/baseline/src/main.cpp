@@ -1,0 +1,123 @@
+// pendulum-baseline: energy swing-up + LQR, scored by the paper's evaluation protocol.
+//   pendulum-baseline eval --config config/baseline.yaml --run-dir DIR [--set k=v] [--env E]
+//                          [--trajectory out.csv]
+//   pendulum-baseline bench [--config FILE]
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <vector>
+
+#include "pendulum/agents/config.hpp"
+#include "pendulum/baseline/run.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+using Clock = std::chrono::steady_clock;
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int run_eval(const std::filesystem::path& config, const std::vector<std::string>& sets,
+             const std::string& env_override, const std::filesystem::path& run_dir,
+             const std::filesystem::path& trajectory_path) {
+  using namespace pendulum;
+  auto cfg = baseline::read_run_config(config, sets);
+  if (!env_override.empty()) cfg.env.endpoint = env_override;
+  baseline::Controller controller(cfg.env.parameters, cfg.settings);
+  auto env = env::make_environment(cfg.env);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const auto t0 = Clock::now();
+  std::vector<baseline::TrajectoryRow> rows;
+  const auto result = baseline::evaluate(controller, *env, cfg.eval,
+                                         trajectory_path.empty() ? nullptr : &rows, &g_stop);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (result.interrupted) {
+    std::cerr << "pendulum-baseline: interrupted; no summary written\n";
+    return 130;
+  }
+  for (const auto& e : result.episodes)
+    std::printf("episode %d  theta0 %+.4f rad  return %.4f  length %d  under LQR %d steps\n",
+                e.episode_index, e.theta0, e.normalised_return, e.length, e.balance_steps);
+  std::printf("score %.4f (mean normalised return over %zu episodes), K = [%.4g %.4g %.4g %.4g]\n",
+              result.score, result.episodes.size(), controller.lqr().K(0), controller.lqr().K(1),
+              controller.lqr().K(2), controller.lqr().K(3));
+  if (!trajectory_path.empty()) baseline::write_trajectory_csv(trajectory_path, rows);
+  if (!run_dir.empty()) {
+    std::filesystem::create_directories(run_dir);
+    baseline::write_inference_csv(run_dir / "inference.csv", result);
+    // summary.json last: its presence marks the run folder complete.
+    agents::write_file_atomically(run_dir / "summary.json",
+                                  baseline::summary_json(result, controller, wall));
+  }
+  return 0;
+}
+
+int run_bench(const std::filesystem::path& config, const std::vector<std::string>& sets) {
+  using namespace pendulum;
+  auto cfg = config.empty() ? baseline::RunConfig{} : baseline::read_run_config(config, sets);
+  std::vector<double> design_us, act_ns;
+  for (int rep = 0; rep < 21; ++rep) {
+    const auto t0 = Clock::now();
+    baseline::Controller c(cfg.env.parameters, cfg.settings);
+    design_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  baseline::Controller c(cfg.env.parameters, cfg.settings);
+  sim::Observation obs{0.01, 0.0, -0.995, 0.0998, 0.1};  // near upright: the LQR branch
+  volatile int sink = 0;
+  for (int rep = 0; rep < 21; ++rep) {
+    constexpr int n = 200000;
+    const auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+      obs[0] = 1e-7 * (i & 1023);
+      sink = sink + c.act(obs);
+    }
+    act_ns.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / n);
+  }
+  std::printf("gain design (linearise + discretise + Riccati): median %.1f us over 21\n",
+              median(design_us));
+  std::printf("act() per control step: median %.1f ns over 21 x 200000\n", median(act_ns));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pendulum-baseline: energy swing-up + LQR balance, scored like the RL agents"};
+  app.require_subcommand(1);
+  std::filesystem::path config, run_dir, trajectory;
+  std::vector<std::string> sets;
+  std::string env_override;
+
+  auto* ev = app.add_subcommand("eval", "run the evaluation protocol and write a run folder");
+  ev->add_option("--config", config, "agent YAML (seed, model, task, env, eval, baseline)")->required();
+  ev->add_option("--run-dir", run_dir, "write inference.csv and summary.json here");
+  ev->add_option("--set", sets, "override key.path=value")->take_all();
+  ev->add_option("--env", env_override, "local or tcp://host:port (overrides env.endpoint)");
+  ev->add_option("--trajectory", trajectory, "write every step of every episode to this CSV");
+
+  auto* bench = app.add_subcommand("bench", "time the gain design and one control step");
+  bench->add_option("--config", config, "agent YAML (default: built-in settings)");
+  bench->add_option("--set", sets, "override key.path=value")->take_all();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*ev) return run_eval(config, sets, env_override, run_dir, trajectory);
+    return run_bench(config, sets);
+  } catch (const std::exception& e) {
+    std::cerr << "pendulum-baseline: " << e.what() << "\n";
+    return 1;
+  }
+}
