@@ -1,0 +1,148 @@
+// pendulum-lli: the low-level-interface daemon. Serves the simulated twin (or the rig) over
+// ZeroMQ with the pendulum.v1 protocol; see lli/README.md.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+#include <sys/mman.h>
+#include <sched.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+#include "bench.hpp"
+#include "pendulum/lli/server.hpp"
+#include "pendulum/lli/twin.hpp"
+
+#if defined(PENDULUM_HAVE_SYSTEMD)
+#include <systemd/sd-daemon.h>
+#endif
+
+#ifndef PENDULUM_VERSION
+#define PENDULUM_VERSION "unknown"
+#endif
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: poll and clock_nanosleep return EINTR and we look at g_stop
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+void apply_realtime(const pendulum::lli::RealTimeSettings& rt) {
+  if (rt.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    spdlog::warn("realtime.lock_memory: mlockall failed ({}); continuing without",
+                 std::strerror(errno));
+  if (rt.priority > 0) {
+    sched_param p{};
+    p.sched_priority = rt.priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
+      spdlog::warn("realtime.priority {}: SCHED_FIFO refused ({}); running with normal priority",
+                   rt.priority, std::strerror(errno));
+  }
+}
+
+std::unique_ptr<pendulum::lli::Backend> make_backend(const pendulum::lli::Settings& s) {
+  using namespace pendulum::lli;
+  const BackendContext ctx{s.config_file, s.backend, s.daemon.mode == Mode::real_time};
+  if (s.backend == "twin") return make_twin_backend(s.backend_section, ctx);
+#if defined(PENDULUM_HAVE_RIG)
+  return make_rig_backend(s.backend_section, ctx);
+#else
+  throw ConfigError(s.config_file +
+                    ": key 'backend' is 'rig' but this build has no rig backend (libgpiod was "
+                    "not found when it was built)");
+#endif
+}
+
+int serve(const std::string& config_file, std::vector<std::string> overrides,
+          const std::string& ready_file) {
+  using namespace pendulum::lli;
+  Settings settings = read_settings(load_config_file(config_file, overrides), config_file);
+  settings.server.ready_file = ready_file;
+  settings.daemon.build_version = PENDULUM_VERSION;
+  spdlog::set_level(spdlog::level::from_str(settings.log_level));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ pendulum-lli: %v");
+
+  install_signal_handlers();
+  Daemon daemon(settings.daemon, make_backend(settings));
+  apply_realtime(settings.realtime);
+  zmq::context_t context(1);
+  MonotonicClock clock;
+  Server server(settings.server, daemon, clock, context);
+  const BackendInfo& info = daemon.backend().info();
+  spdlog::info("pendulum-lli {} (protocol pendulum.v1), config {}", PENDULUM_VERSION, config_file);
+  spdlog::info("backend {}: {}", info.kind, info.description);
+  spdlog::info("mode {}, dt {} s, U {} V, max {} V, soft limit {} m, watchdog {} ticks, lease "
+               "timeout {} ms",
+               to_string(settings.daemon.mode), info.dt, info.amplitude, info.max_voltage,
+               settings.daemon.soft_limit, settings.daemon.watchdog_ticks,
+               settings.daemon.lease_timeout_ns / 1'000'000);
+  spdlog::info("control {} (ROUTER), telemetry {} (PUB)", server.control_endpoint(),
+               server.telemetry_endpoint());
+#if defined(PENDULUM_HAVE_SYSTEMD)
+  sd_notify(0, "READY=1");
+#endif
+  server.run(g_stop);
+  daemon.shutdown();
+  spdlog::info("stopped; motor at 0 V");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pendulum-lli: the cart-pendulum's low-level-interface daemon (twin or rig), "
+               "protocol pendulum.v1 over ZeroMQ"};
+  std::string config_file;
+  std::vector<std::string> overrides;
+  std::string mode, control, telemetry, backend, log_level, ready_file;
+  app.add_option("--config", config_file, "YAML settings (e.g. config/lli-sim.yaml)");
+  app.add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
+  app.add_option("--mode", mode, "lockstep | real_time (= --set mode=...)");
+  app.add_option("--backend", backend, "twin | rig (= --set backend=...)");
+  app.add_option("--control", control, "control endpoint (= --set control.endpoint=...)");
+  app.add_option("--telemetry", telemetry, "telemetry endpoint (= --set telemetry.endpoint=...)");
+  app.add_option("--log-level", log_level, "trace | debug | info | warn | error (= --set log.level=...)");
+  app.add_option("--ready-file", ready_file,
+                 "once bound, write the actual endpoints here (useful with port '*')");
+  pendulum::lli::BenchOptions bench;
+  CLI::App* bench_cmd = app.add_subcommand(
+      "bench", "lockstep round trips over tcp loopback and ipc:// (median, p99, steps/s)");
+  bench_cmd->add_option("--steps", bench.steps, "round trips per transport")->check(CLI::PositiveNumber);
+  bench_cmd->add_option("--endpoint", bench.endpoint,
+                        "measure a running daemon at this endpoint instead of an in-process one");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*bench_cmd) return pendulum::lli::run_bench(bench);
+    if (config_file.empty()) {
+      std::fprintf(stderr, "pendulum-lli: --config FILE is required (see --help)\n");
+      return 2;
+    }
+    if (!mode.empty()) overrides.push_back("mode=" + mode);
+    if (!backend.empty()) overrides.push_back("backend=" + backend);
+    if (!control.empty()) overrides.push_back("control.endpoint=\"" + control + "\"");
+    if (!telemetry.empty()) overrides.push_back("telemetry.endpoint=\"" + telemetry + "\"");
+    if (!log_level.empty()) overrides.push_back("log.level=" + log_level);
+    return serve(config_file, overrides, ready_file);
+  } catch (const pendulum::lli::ConfigError& e) {
+    std::fprintf(stderr, "pendulum-lli: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    // The Daemon's destructor has already put the motor at 0 V by the time we get here.
+    std::fprintf(stderr, "pendulum-lli: %s\n", e.what());
+    return 1;
+  }
+}
