@@ -1,0 +1,136 @@
+#pragma once
+// The environments the Q-learning loop runs in, behind one small duck-typed interface
+// (reset(), reset(start), step(action) -> Step) so that the loop is one template:
+//   FastTwin<kind>  the in-process twin specialised for speed (the Fig. 4 study needs 1e10 steps);
+//   GenericEnv      any sim::Environment from env::make_environment: the daemon over ZeroMQ, or a
+//                   twin with noise or random resets.
+// FastTwin has the semantics of sim::Environment(TaskConfig, TwinPlant without action noise):
+// tests/qlearn/test_fast_twin.cpp checks that step for step.
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include "pendulum/env/make_environment.hpp"
+#include "pendulum/sim/environment.hpp"
+#include "pendulum/sim/model.hpp"
+#include "pendulum/sim/task.hpp"
+
+namespace pendulum::qlearn {
+
+struct Step {
+  sim::Observation observation;
+  double reward;
+  bool terminated;
+  bool truncated;
+};
+
+// FastTwin covers the deterministic cases: no action noise, no measurement noise, and a reset that
+// draws nothing. Everything else goes through GenericEnv.
+inline bool fast_twin_applicable(const env::EnvironmentSpec& spec) {
+  const auto m = spec.task.reset_mode;
+  return spec.endpoint == "local" && spec.action_noise_percent == 0.0 &&
+         spec.task.measurement_noise_sigma_theta == 0.0 &&
+         (m == sim::ResetMode::experimental || m == sim::ResetMode::goal ||
+          m == sim::ResetMode::explicit_state);
+}
+
+template <sim::ModelKind Kind>
+class FastTwin {
+ public:
+  FastTwin(const sim::Parameters& p, const sim::TaskConfig& task)
+      : p_(p), task_(task), sim_(p), random_(0), length_(p.length()) {
+    if (p.model != Kind) throw std::invalid_argument("FastTwin: model kind mismatch");
+    sim::validate(task_);
+  }
+
+  sim::Observation reset() { return reset(random_.initial_state(task_)); }  // draws nothing here
+
+  sim::Observation reset(const sim::State& start) {
+    steps_ = 0;
+    s_ = start;
+    s_.theta = sim::wrap_angle(s_.theta);
+    sn_ = std::sin(s_.theta);
+    cs_ = std::cos(s_.theta);
+    return {s_.x, s_.xdot, cs_, sn_, s_.thetadot};
+  }
+
+  Step step(int action) {
+    const double voltage = sim::action_sign(action) * p_.U;
+    if constexpr (Kind == sim::ModelKind::basic) {
+      basic_step(voltage);
+    } else {
+      s_ = sim_.step(s_, voltage);
+    }
+    // One sin/cos per step: the next step's accelerations use this same angle.
+    sn_ = std::sin(s_.theta);
+    cs_ = std::cos(s_.theta);
+    ++steps_;
+    // sim::evaluate, with the cosine we already have.
+    const bool off_track = std::fabs(s_.x) > task_.x_max;
+    const bool spinning = std::fabs(s_.thetadot) > task_.thetadot_limit;
+    double r = sim::reward(task_, s_.x, cs_);
+    if (off_track) r += task_.out_of_track_penalty;
+    const bool terminated = off_track || spinning;
+    return {{s_.x, s_.xdot, cs_, sn_, s_.thetadot},
+            r,
+            terminated,
+            !terminated && steps_ >= task_.episode_steps};
+  }
+
+  const sim::State& state() const { return s_; }
+  const sim::TaskConfig& task() const { return task_; }
+
+ private:
+  // sim::Simulator::step_basic written out with the cached sin/cos; the expressions are the same,
+  // in the same order, so the results are the same to the last bit (tests/qlearn checks ==).
+  void basic_step(double voltage) {
+    const double xdot = s_.xdot;
+    const double dry = p_.f_c == 0.0 ? 0.0 : p_.f_c * dry_tanh(p_.dry_sharpness * xdot);
+    const double free_force = p_.M_cart * (-xdot * p_.inv_tau - dry);
+    const double driven = free_force + p_.M_cart * (-p_.f_d + p_.kU_over_tau * voltage);
+    const double f = voltage != 0.0 ? driven : free_force;  // a select: the action is random
+    const double sn = sn_, cs = cs_, l = length_;
+    const double xddot =
+        (f + p_.m_pole * l * s_.thetadot * s_.thetadot * sn + p_.m_pole * p_.g * sn * cs) /
+        (p_.M_cart + p_.m_pole * sn * sn);
+    const double thetaddot = -p_.omega * p_.omega * sn - (xddot / l) * cs - p_.k_nu * s_.thetadot;
+    const double dt = p_.dt;
+    s_.xdot += dt * xddot;
+    s_.x += dt * s_.xdot;
+    s_.thetadot += dt * thetaddot;
+    s_.theta += dt * s_.thetadot;
+    constexpr double kPi = 3.14159265358979323846;
+    if (!(s_.theta > -kPi && s_.theta <= kPi)) s_.theta = sim::wrap_angle(s_.theta);
+  }
+  static double dry_tanh(double u) {
+    return std::fabs(u) > 19.5 ? std::copysign(1.0, u) : std::tanh(u);
+  }
+
+  sim::Parameters p_;
+  sim::TaskConfig task_;
+  sim::Simulator sim_;
+  sim::TaskRandom random_;
+  double length_;
+  sim::State s_{};
+  double sn_ = 0.0, cs_ = 1.0;
+  int steps_ = 0;
+};
+
+// Adapter for any sim::Environment (remote daemon, noisy twin).
+class GenericEnv {
+ public:
+  explicit GenericEnv(std::unique_ptr<sim::Environment> env) : env_(std::move(env)) {}
+  sim::Observation reset() { return env_->reset(); }
+  sim::Observation reset(const sim::State& start) { return env_->reset(start); }
+  Step step(int action) {
+    const sim::Transition t = env_->step(action);
+    return {t.observation, t.reward, t.terminated, t.truncated};
+  }
+  const sim::TaskConfig& task() const { return env_->task(); }
+  sim::Environment& environment() { return *env_; }
+
+ private:
+  std::unique_ptr<sim::Environment> env_;
+};
+
+}  // namespace pendulum::qlearn

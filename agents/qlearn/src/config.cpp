@@ -1,0 +1,139 @@
+#include "pendulum/qlearn/config.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "pendulum/agents/config.hpp"
+
+namespace pendulum::qlearn {
+namespace {
+
+using agents::ConfigError;
+using agents::ConfigMap;
+
+std::uint64_t read_count(ConfigMap& m, const std::string& key, std::uint64_t def, bool allow_zero) {
+  // Read as double so that 1e9 and 1_000_000_000-free spellings both work; refuse fractions.
+  const double v = m.get<double>(key, double(def));
+  if (!std::isfinite(v) || v < (allow_zero ? 0.0 : 1.0) || v != std::floor(v) || v > 9.0e18)
+    m.fail(key, fmt::format("= {}: must be a whole number {}", v, allow_zero ? ">= 0" : ">= 1"));
+  return std::uint64_t(v);
+}
+
+double read_positive(ConfigMap& m, const std::string& key, double def) {
+  const double v = m.get<double>(key, def);
+  if (!(v > 0.0) || !std::isfinite(v)) m.fail(key, fmt::format("= {}: must be a finite number > 0", v));
+  return v;
+}
+
+}  // namespace
+
+double EvalSettings::theta0(int i) const {
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  if (episodes == 1) return theta0_first_deg * kDeg;
+  // numpy.linspace: start + i*step, the last value set to stop exactly.
+  const double step = (theta0_last_deg - theta0_first_deg) / double(episodes - 1);
+  return (i == episodes - 1 ? theta0_last_deg : double(i) * step + theta0_first_deg) * kDeg;
+}
+
+RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
+  RunConfig c;
+  ConfigMap top(root, source);
+  const double seed = top.get<double>("seed", 1.0);
+  if (!(seed >= 0.0) || seed != std::floor(seed) || seed > 9.0e18)
+    top.fail("seed", "must be a whole number >= 0");
+  c.seed = std::uint64_t(seed);
+  c.model = agents::read_parameters(top.child("model"));
+  c.task = agents::read_task(top.child("task"));
+
+  {
+    ConfigMap e = top.child("env");
+    c.env.endpoint = e.get<std::string>("endpoint", "local");
+    c.env.action_noise_percent = e.get<double>("action_noise_percent", 0.0);
+    if (!(c.env.action_noise_percent >= 0.0) || !std::isfinite(c.env.action_noise_percent))
+      e.fail("action_noise_percent", "must be a finite number >= 0");
+    c.env.timeout_ms = e.get<int>("timeout_ms", c.env.timeout_ms);
+    if (c.env.timeout_ms <= 0) e.fail("timeout_ms", "must be > 0");
+    e.finish();
+  }
+  {
+    ConfigMap e = top.child("eval");
+    c.eval.every_steps = read_count(e, "every_steps", c.eval.every_steps, true);
+    c.eval.per_decade = read_count(e, "per_decade", c.eval.per_decade, true);
+    if (e.has("theta0_deg")) {
+      const auto v = e.get<std::vector<double>>("theta0_deg", {});
+      if (v.size() != 2 || !std::isfinite(v[0]) || !std::isfinite(v[1]))
+        e.fail("theta0_deg", "must be [first, last] in degrees (the paper: [10, -10])");
+      c.eval.theta0_first_deg = v[0];
+      c.eval.theta0_last_deg = v[1];
+    }
+    c.eval.episodes = int(read_count(e, "episodes", std::uint64_t(c.eval.episodes), false));
+    e.finish();
+  }
+  {
+    ConfigMap q = top.child("qlearning");
+    auto& s = c.q;
+    s.limits[0] = c.task.x_max;  // paper.md §4: x digitised over ±x_max
+    if (q.has("bins") && root["qlearning"]["bins"].IsSequence()) {
+      // The paper's spelling: a list in its order (sin theta, cos theta, thetadot, x, xdot).
+      const auto v = q.get<std::vector<int>>("bins", {});
+      if (v.size() != 5) q.fail("bins", "as a list must give 5 edge counts in the paper's order (sin, cos, thetadot, x, xdot)");
+      s.bins = {v[3], v[4], v[1], v[0], v[2]};
+      for (int d = 0; d < kDims; ++d)
+        if (s.bins[d] < 1 || s.bins[d] > 100000) q.fail("bins", fmt::format("= {}: every count must be 1..100000 edges", s.bins[d]));
+    } else {
+      ConfigMap b = q.child("bins");
+      for (int d = 0; d < kDims; ++d) {
+        const int n = b.get<int>(kDimNames[d], s.bins[d]);
+        if (n < 1 || n > 100000) b.fail(kDimNames[d], fmt::format("= {}: must be 1..100000 edges", n));
+        s.bins[d] = n;
+      }
+      b.finish();
+    }
+    {
+      ConfigMap l = q.child("limits");
+      for (int d = 0; d < kDims; ++d) s.limits[d] = read_positive(l, kDimNames[d], s.limits[d]);
+      l.finish();
+    }
+    s.alpha = q.get<double>("alpha", s.alpha);
+    if (!(s.alpha > 0.0 && s.alpha <= 1.0)) q.fail("alpha", fmt::format("= {}: must be in (0, 1]", s.alpha));
+    s.gamma = q.get<double>("gamma", s.gamma);
+    if (!(s.gamma >= 0.0 && s.gamma <= 1.0)) q.fail("gamma", fmt::format("= {}: must be in [0, 1]", s.gamma));
+    s.episodes = read_count(q, "episodes", s.episodes, false);
+    s.total_steps = read_count(q, "total_steps", s.total_steps, true);
+    s.epsilon_min = q.get<double>("epsilon_min", s.epsilon_min);
+    if (!(s.epsilon_min >= 0.0 && s.epsilon_min <= 1.0))
+      q.fail("epsilon_min", fmt::format("= {}: must be in [0, 1]", s.epsilon_min));
+    s.epsilon_decay_fraction = read_positive(q, "epsilon_decay_fraction", s.epsilon_decay_fraction);
+    s.bootstrap_terminal = q.get<bool>("bootstrap_terminal", s.bootstrap_terminal);
+    s.memory_limit_mb = read_positive(q, "memory_limit_mb", s.memory_limit_mb);
+    s.checkpoint_every_steps = read_count(q, "checkpoint_every_steps", s.checkpoint_every_steps, true);
+    s.log_every_episodes = read_count(q, "log_every_episodes", s.log_every_episodes, false);
+    s.save_best = q.get<bool>("save_best", s.save_best);
+    q.finish();
+  }
+  top.finish();
+
+  c.env.parameters = c.model;
+  c.env.task = c.task;
+  c.env.seed = c.seed;
+  make_grid(c, source);  // refuse an impossible grid now, before anything is written
+  return c;
+}
+
+Grid make_grid(const RunConfig& c, const std::string& source) {
+  try {
+    Grid g(c.q.bins, c.q.limits);
+    const double mb = double(g.bytes()) / (1024.0 * 1024.0);
+    if (mb > c.q.memory_limit_mb)
+      throw ConfigError(fmt::format(
+          "{}: the Q-table of this grid needs {:.1f} MB ({} entries of float32), over "
+          "qlearning.memory_limit_mb = {}; use fewer qlearning.bins or raise the limit",
+          source, mb, g.entries(), c.q.memory_limit_mb));
+    return g;
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source + ": qlearning." + e.what());
+  }
+}
+
+}  // namespace pendulum::qlearn
