@@ -3,7 +3,7 @@ name: action_noise
 title: "Fig. 7d: action noise (DQN)"
 figure: "7d"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: env.action_noise_percent
 label: "action noise [%]"
 values: [0, 0.1, 1, 10]

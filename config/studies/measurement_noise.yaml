@@ -4,7 +4,7 @@ name: measurement_noise
 title: "Fig. 7c: measurement noise sigma_theta (DQN)"
 figure: "7c"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: task.measurement_noise_sigma_theta
 label: "σθ [mrad]"
 display_scale: 1000

@@ -4,7 +4,7 @@ name: reset_mode
 title: "Fig. 6: training reset mode (DQN)"
 figure: "6"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: task.reset_mode
 label: "reset mode"
 values: [experimental, random]

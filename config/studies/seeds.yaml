@@ -3,7 +3,7 @@ name: seeds
 title: "Fig. 6: seeds 0-9 at 12 V (DQN)"
 figure: "6"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: seed
 label: "seed"
 values: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]

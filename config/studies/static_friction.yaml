@@ -4,7 +4,7 @@ name: static_friction
 title: "Fig. 7a: static friction f_c (DQN)"
 figure: "7a"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: model.f_c
 label: "f_c [m/s²]"
 values: [0.0, 0.1166390864012042, 1.166390864012042, 11.66390864012042]

@@ -3,7 +3,7 @@ name: viscous_friction
 title: "Fig. 7b: pendulum viscous friction k_nu (DQN)"
 figure: "7b"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: model.k_nu
 label: "k_ν [1/s]"
 values: [0.0, 0.007035332644615993, 0.07035332644615992, 0.7035332644615993]

@@ -4,7 +4,7 @@ name: voltage
 title: "Fig. 6a: action amplitude U (DQN)"
 figure: "6a"
 agent: dqn
-config: config/dqn.yaml
+config: config/dqn-paper.yaml
 parameter: model.U
 label: "U [V]"
 values: [2.4, 3.5, 4.7, 5.9, 7.1, 8.2, 9.4, 12.0]

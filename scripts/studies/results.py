@@ -211,7 +211,7 @@ def markdown_table(study: Study, rows: list[Row]) -> str:
     for r in rows:
         ms = "—" if r.mean is None else f"{r.mean:.2f} ± {r.spread:.2f}"
         runs = f"{r.complete}/{r.seeds}"
-        wall = "—" if r.wall_s is None else f"{r.wall_s:.0f}"
+        wall = "—" if r.wall_s is None else (f"{r.wall_s:.0f}" if r.wall_s >= 10 else f"{r.wall_s:.2g}")
         body += (f"| {r.label} | {_f(r.best)} | {ms} | {runs} | {_f(r.paper)} "
                  f"| {_f(r.difference, signed=True)} | {wall} |\n")
     return head + body

@@ -21,14 +21,14 @@ ROOT = Path(__file__).resolve().parents[2]  # the repository
 # The agent programs; a study may also name any program with `program:` (tests use a fake one).
 AGENT_PROGRAMS = {"dqn": "pendulum-dqn", "qlearn": "pendulum-qlearn", "baseline": "pendulum-baseline"}
 # Where each agent keeps its step budget (the study may override it with `steps_key:`).
-DEFAULT_STEPS_KEYS = {"dqn": "dqn.total_steps", "qlearn": "qlearning.total_steps", "baseline": None}
+DEFAULT_STEPS_KEYS = {"dqn": "dqn.total_timesteps", "qlearn": "qlearning.total_steps", "baseline": None}
 
 STUDY_KEYS = {
     "name", "title", "figure", "agent", "program", "subcommand", "config", "parameter", "label",
     "values", "seeds", "steps", "steps_key", "set", "paper", "display_scale", "notes",
     "expected",
 }
-VALUE_KEYS = {"label", "set", "paper_value"}
+VALUE_KEYS = {"label", "set", "paper_value", "config"}
 PAPER_KEYS = {"study", "scale", "scores", "source"}
 
 
@@ -43,6 +43,7 @@ class Value:
     overrides: tuple           # ((key, yaml text), ...) passed as --set key=value
     number: float | None       # for plotting on an axis, if the value is numeric
     paper_value: Any           # what to look up in the authors' data (None: not in it)
+    config: Path | None = None  # this value's own agent config (else the study's)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,7 +113,8 @@ class Study:
                 run_dir = base / v.slug / ("" if seed is None else f"seed{seed}")
                 run_dir = Path(os.path.normpath(run_dir))
                 log = base / "logs" / (v.slug + ("" if seed is None else f"_seed{seed}") + ".log")
-                argv = [prog, self.subcommand, "--config", str(self.config), "--run-dir", str(run_dir)]
+                config = v.config or self.config
+                argv = [prog, self.subcommand, "--config", str(config), "--run-dir", str(run_dir)]
                 sets = []
                 if seed is not None:
                     sets.append(("seed", str(seed)))
@@ -153,6 +155,14 @@ def _slug(text: str) -> str:
     return s or "value"
 
 
+def _repo_path(text: Any, key: str, src: str) -> Path:
+    p = Path(str(text))
+    if not isinstance(text, str) or p.is_absolute() or ".." in p.parts:
+        raise StudyError(f"{src}: key '{key}' must be a path inside the repository, "
+                         f"e.g. config/dqn-paper.yaml")
+    return p
+
+
 def load_study(path: str | os.PathLike) -> Study:
     path = Path(path)
     src = str(path)
@@ -184,9 +194,7 @@ def load_study(path: str | os.PathLike) -> Study:
                          f"(or give 'program')")
     program = doc.get("program") or AGENT_PROGRAMS[agent]
     # Relative to the repository root: jobs run there, so job lists work on any checkout.
-    config = Path(need("config", str, "a path"))
-    if config.is_absolute() or ".." in config.parts:
-        raise StudyError(f"{src}: key 'config' must be a path inside the repository, e.g. config/dqn.yaml")
+    config = _repo_path(need("config", str, "a path"), "config", src)
     parameter = need("parameter", str, "a dotted key such as model.U")
     scale = doc.get("display_scale", 1.0)
     if not isinstance(scale, (int, float)) or isinstance(scale, bool):
@@ -205,14 +213,17 @@ def load_study(path: str | os.PathLike) -> Study:
                 raise StudyError(f"{src}: unknown key(s) {', '.join(repr(k) for k in bad)} in '{where}'")
             if "label" not in rv or not isinstance(rv["label"], str):
                 raise StudyError(f"{src}: key '{where}.label' is required (a string)")
-            sets = rv.get("set", {})
-            if not isinstance(sets, dict) or not sets:
-                raise StudyError(f"{src}: key '{where}.set' must be a non-empty mapping key: value")
+            sets = rv.get("set", {}) or {}
+            if not isinstance(sets, dict) or not (sets or "config" in rv):
+                raise StudyError(f"{src}: key '{where}.set' must be a non-empty mapping key: value "
+                                 f"(or give '{where}.config')")
+            value_config = _repo_path(rv["config"], f"{where}.config", src) if "config" in rv else None
             overrides = tuple((str(k), _yaml_text(x)) for k, x in sets.items())
             label = rv["label"]
             num = None
             paper_value = rv.get("paper_value")
         else:
+            value_config = None
             if isinstance(rv, (list, dict)) or rv is None:
                 raise StudyError(f"{src}: '{where}' must be a scalar or a mapping with label and set")
             if parameter == "seed" and (not isinstance(rv, int) or isinstance(rv, bool)):
@@ -227,7 +238,7 @@ def load_study(path: str | os.PathLike) -> Study:
         if slug in slugs:
             raise StudyError(f"{src}: '{where}' repeats the value '{label}'")
         slugs.add(slug)
-        values.append(Value(label, slug, overrides, num, paper_value))
+        values.append(Value(label, slug, overrides, num, paper_value, value_config))
 
     seeds = doc.get("seeds", [1])
     if parameter == "seed":

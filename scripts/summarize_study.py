@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""Summarise a study: a Markdown table beside the paper's scores, and the paper-style figures.
+
+  summarize_study.py config/studies/voltage.yaml [--out runs/studies] [--docs docs/results/studies]
+
+Writes <docs>/<study>/README.md (the table), learning.png, inference.png and plateau_box.png,
+from whatever run folders exist under <out>/<study>/ (missing runs show as "—").
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from studies.plots import inference_figure, learning_figure, plateau_box_figure  # noqa: E402
+from studies.results import PaperData, collect, markdown_table, summarise  # noqa: E402
+from studies.study import ROOT, StudyError, load_study  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("study", nargs="+", help="study files (config/studies/*.yaml)")
+    ap.add_argument("--out", default="runs/studies", help="where the run folders are")
+    ap.add_argument("--docs", default="docs/results/studies", help="where to write the summary")
+    ap.add_argument("--paper-dir", default=str(ROOT / "data" / "paper"))
+    ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--command", default="", help="the command that produced the runs, for the README")
+    args = ap.parse_args(argv)
+    paper = PaperData(Path(args.paper_dir))
+    status = 0
+    for f in args.study:
+        try:
+            study = load_study(f)
+        except StudyError as e:
+            print(f"summarize_study: {e}", file=sys.stderr)
+            status = 2
+            continue
+        jobs = study.jobs(Path(args.out))
+        results = collect(jobs)
+        rows = summarise(study, results, paper)
+        table = markdown_table(study, rows)
+        docs = (ROOT / args.docs / study.name) if not Path(args.docs).is_absolute() \
+            else Path(args.docs) / study.name
+        docs.mkdir(parents=True, exist_ok=True)
+
+        complete = [r for r in results if r.status == "complete"]
+        budgets = sorted({int(r.summary["total_steps"]) for r in complete})
+        walls = [float(r.summary["wall_s"]) for r in complete]
+        lines = [f"# {study.title}", ""]
+        if study.figure:
+            lines += [f"Paper figure: {study.figure}. Study file: `{_rel(study.path)}`.", ""]
+        if args.command:
+            lines += ["Produced with:", "", "```", args.command, "```", ""]
+        if budgets:
+            b = ", ".join(f"{x:,}" for x in budgets)
+            note = "" if study.steps is None or budgets == [study.steps] else \
+                f" (the study file's budget is {study.steps:,}: these runs used a reduced one)"
+            lines += [f"Training steps per run: {b}{note}. {len(complete)}/{len(results)} runs "
+                      f"complete; total wall time {sum(walls):.0f} s "
+                      f"(median {statistics.median(walls):.0f} s per run).", ""]
+        else:
+            lines += [f"No complete run yet under `{args.out}/{study.name}/`.", ""]
+        if study.expected:
+            lines += [f"Target (issue 7): {study.expected}.", ""]
+        src = study.paper.get("source")
+        lines += [table]
+        lines += ["“our best” is the best evaluation score of a run (mean normalised return over "
+                  "the 10 start angles, paper §3), the best over seeds; “paper” the same for the "
+                  "authors' run" + (f" ({src})" if src else " (data/paper/)") + ".", ""]
+        if study.notes:
+            lines += [study.notes, ""]
+        if not args.no_figures:
+            figs = []
+            if study.agent != "baseline":  # nothing is trained: no curves, one evaluation
+                figs += [("learning.png", learning_figure(study, results, paper, docs / "learning.png")),
+                         ("inference.png", inference_figure(study, results, paper,
+                                                            docs / "inference.png"))]
+            figs += [("plateau_box.png", plateau_box_figure(study, results, paper,
+                                                            docs / "plateau_box.png"))]
+            for name, drawn in figs:
+                if drawn:
+                    lines += [f"![{name[:-4]}]({name})", ""]
+                else:
+                    (docs / name).unlink(missing_ok=True)
+        (docs / "README.md").write_text("\n".join(lines))
+        print(f"## {study.title}\n\n{table}\n-> {_rel(docs / 'README.md')}\n")
+    return status
+
+
+def _rel(p: Path) -> str:
+    try:
+        return str(Path(p).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(p)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
