@@ -57,3 +57,4 @@ if(PENDULUM_BUILD_TESTS)
 endif()
 
 install(DIRECTORY config/ DESTINATION share/pendulum/config)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/packaging.cmake OPTIONAL)
