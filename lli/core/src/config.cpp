@@ -47,7 +47,7 @@ YAML::Node load_config_file(const std::string& file, const std::vector<std::stri
 ConfigSection::ConfigSection(YAML::Node node, std::string file, std::string path)
     : node_(node), file_(std::move(file)), path_(std::move(path)),
       read_(std::make_shared<std::set<std::string>>()) {
-  if (node_ && !node_.IsNull() && !node_.IsMap())
+  if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap())
     throw ConfigError(file_ + ": '" + (path_.empty() ? "<top>" : path_) + "' must be a mapping");
 }
 
@@ -60,27 +60,29 @@ void ConfigSection::fail(const std::string& key, const std::string& message) con
 }
 
 bool ConfigSection::has(const std::string& key) const {
-  if (!node_ || !node_.IsMap()) return false;
-  const YAML::Node n = node_[key];
+  if (!node_.IsDefined() || !node_.IsMap()) return false;
+  const YAML::Node& map = node_;
+  const YAML::Node n = map[key];
   return n.IsDefined() && !n.IsNull();
 }
 
 YAML::Node ConfigSection::lookup(const std::string& key) {
   read_->insert(key);
-  if (!node_ || !node_.IsMap()) return YAML::Node();
-  YAML::Node n = node_[key];
-  return n.IsDefined() && !n.IsNull() ? n : YAML::Node();
+  if (!node_.IsDefined() || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  const YAML::Node& map = node_;  // const: looking up must not insert the key
+  YAML::Node n = map[key];
+  return n.IsDefined() && !n.IsNull() ? n : YAML::Node(YAML::NodeType::Undefined);
 }
 
 YAML::Node ConfigSection::raw(const std::string& key) { return lookup(key); }
 
 ConfigSection ConfigSection::child(const std::string& key) {
   YAML::Node n = lookup(key);
-  return ConfigSection(n ? n : YAML::Node(YAML::NodeType::Map), file_, key_path(key));
+  return ConfigSection(n.IsDefined() ? n : YAML::Node(YAML::NodeType::Map), file_, key_path(key));
 }
 
 void ConfigSection::finish() const {
-  if (!node_ || !node_.IsMap()) return;
+  if (!node_.IsDefined() || !node_.IsMap()) return;
   std::string unknown;
   for (const auto& kv : node_) {
     const auto k = kv.first.as<std::string>();

@@ -516,6 +516,9 @@ bool Daemon::on_stats(std::uint64_t id, std::string& reply) {
 
 void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
   expire_lease(now_ns);
+  // Sequence numbers count periods: after missed deadlines this tick is the last of `periods`,
+  // so a gap shows the overrun, sequence * dt is plant time, and the watchdog counts them.
+  sequence_ += periods - 1;
   last_sample_ = backend_->read(Tick{now_ns, sequence_, periods});
   note_fault();
   Observation o;
@@ -553,7 +556,7 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
     v = 0.0;
   }
   backend_->write(v);
-  ++stats_.ticks;
+  stats_.ticks += periods;
   o.sequence = sequence_++;
   o.timestamp_ns = now_ns;
   o.state = last_sample_.state;

@@ -22,7 +22,7 @@ Settings read_settings(const YAML::Node& root, const std::string& file) {
   // Both backend sections may live in one file; only the chosen one is read (by its factory).
   YAML::Node twin = top.raw("twin"), rig = top.raw("rig");
   s.backend_section = s.backend == "twin" ? twin : rig;
-  if (!s.backend_section) s.backend_section = YAML::Node(YAML::NodeType::Map);
+  if (!s.backend_section.IsDefined()) s.backend_section = YAML::Node(YAML::NodeType::Map);
 
   const auto mode = top.get<std::string>("mode", "lockstep");
   if (mode == "lockstep") s.daemon.mode = Mode::lockstep;

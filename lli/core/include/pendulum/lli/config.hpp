@@ -28,17 +28,18 @@ class ConfigSection {
   template <class T>
   T get(const std::string& key, const T& default_value) {
     YAML::Node n = lookup(key);
-    return n ? convert<T>(n, key) : default_value;
+    return n.IsDefined() ? convert<T>(n, key) : default_value;
   }
   template <class T>
   T require(const std::string& key) {
     YAML::Node n = lookup(key);
-    if (!n) fail(key, "is required");
+    if (!n.IsDefined()) fail(key, "is required");
     return convert<T>(n, key);
   }
   bool has(const std::string& key) const;
   ConfigSection child(const std::string& key);  // a missing section reads as empty
-  YAML::Node raw(const std::string& key);       // marks it read; for sections handed on
+  // Marks `key` read and returns it (undefined if absent or null): for sections handed on.
+  YAML::Node raw(const std::string& key);
   void finish() const;                          // throws ConfigError naming every unread key
   [[noreturn]] void fail(const std::string& key, const std::string& message) const;
   std::string key_path(const std::string& key) const;
@@ -46,6 +47,8 @@ class ConfigSection {
   const std::string& path() const { return path_; }
 
  private:
+  // The value of `key`, or an undefined node when it is absent or null. (A default-constructed
+  // YAML::Node counts as defined, so absence must be spelled NodeType::Undefined.)
   YAML::Node lookup(const std::string& key);
   template <class T>
   T convert(const YAML::Node& n, const std::string& key) {
