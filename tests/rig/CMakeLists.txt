@@ -4,6 +4,13 @@ add_executable(test_rig_hw
   test_butterworth.cpp
   test_sysfs_pwm.cpp
   test_motor.cpp
-  test_sim_rig.cpp)
+  test_sim_rig.cpp
+  test_legacy_bridge.cpp)
 target_link_libraries(test_rig_hw PRIVATE pendulum::lli_hw Catch2::Catch2WithMain)
 catch_discover_tests(test_rig_hw TEST_PREFIX "rig.hw.")
+
+if(TARGET pendulum_lli_rig)
+  add_executable(test_rig_backend test_homing.cpp test_rig_backend.cpp)
+  target_link_libraries(test_rig_backend PRIVATE pendulum::lli_rig Catch2::Catch2WithMain)
+  catch_discover_tests(test_rig_backend TEST_PREFIX "rig.backend.")
+endif()

@@ -1,5 +1,8 @@
 #include "pendulum/lli/hw/quadrature.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 namespace pendulum::lli::hw {
 
 Encoder::Encoder(EdgeSource& source) : source_(source), decoder_(source.levels()) {}
@@ -33,7 +36,7 @@ EncoderReading Encoder::read() const {
   return r;
 }
 
-void Encoder::start_thread() {
+void Encoder::start_thread(int fifo_priority) {
   if (running_.exchange(true)) return;
   thread_ = std::thread([this] {
     while (running_.load(std::memory_order_relaxed)) {
@@ -41,6 +44,11 @@ void Encoder::start_thread() {
       drain();
     }
   });
+  if (fifo_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = fifo_priority;
+    thread_realtime_ = pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp) == 0;
+  }
 }
 
 void Encoder::stop_thread() {

@@ -23,6 +23,9 @@ class DigitalOut {
   virtual ~DigitalOut() = default;
   virtual void write(bool high) = 0;
   virtual bool level() const = 0;
+  // Drives the line low from anywhere, including a fatal-signal handler: must not throw, allocate
+  // or lock. Implementations whose write() can throw override it.
+  virtual void force_low() noexcept { write(false); }
 };
 
 // A PWM output with a fixed period; duty is a fraction in [0, 1] (clamped).

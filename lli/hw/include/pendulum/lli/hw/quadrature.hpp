@@ -84,7 +84,8 @@ class Encoder {
 
   void poll();                   // no-op while the thread runs
   EncoderReading read() const;   // lock-free snapshot; safe from any thread
-  void start_thread();
+  void start_thread(int fifo_priority = 0);  // > 0: SCHED_FIFO (a failure is logged by the caller)
+  bool thread_realtime() const { return thread_realtime_; }
   void stop_thread();
 
  private:
@@ -96,6 +97,7 @@ class Encoder {
   std::atomic<std::int64_t> count_{0};
   std::atomic<std::uint64_t> edges_pub_{0}, illegal_{0}, redundant_{0};
   std::atomic<bool> running_{false};
+  bool thread_realtime_ = false;
   std::thread thread_;
 };
 

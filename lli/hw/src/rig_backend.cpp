@@ -1,0 +1,432 @@
+#include "pendulum/lli/hw/rig_backend.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+
+#include <spdlog/spdlog.h>
+
+#ifdef PENDULUM_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
+#include "pendulum/lli/hw/safe_stop.hpp"
+
+namespace pendulum::lli::hw {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+double wrap(double a) {
+  a = std::remainder(a, kTwoPi);
+  return a <= -std::numbers::pi ? a + kTwoPi : a;
+}
+
+void keep_systemd_happy(const char* status) {
+#ifdef PENDULUM_HAVE_SYSTEMD
+  // Homing blocks the daemon's thread for up to a minute: keep the start timeout and the watchdog
+  // from killing it meanwhile.
+  sd_notifyf(0, "WATCHDOG=1\nEXTEND_TIMEOUT_USEC=5000000\nSTATUS=homing: %s", status);
+#else
+  (void)status;
+#endif
+}
+
+void enable_low_hook(void* out) noexcept { static_cast<DigitalOut*>(out)->force_low(); }
+
+}  // namespace
+
+RigBackend::RigBackend(const RigConfig& config, RigHardware hardware)
+    : config_(config),
+      hw_(std::move(hardware)),
+      motor_(*hw_.enable, *hw_.direction, *hw_.pwm, config.motor),
+      reset_(config.reset) {
+  // Whatever state the pins were in, the motor is off before anything else happens.
+  motor_.disable();
+  safe_stop_ = register_safe_stop(&enable_low_hook, hw_.enable);
+  hw_.direction->write(false);
+  if (!hw_.pwm->enabled()) hw_.pwm->set_enabled(true);  // running at duty 0; enable gates it
+
+  cart_ = std::make_unique<Encoder>(*hw_.cart_encoder);
+  pendulum_ = std::make_unique<Encoder>(*hw_.pendulum_encoder);
+  if (config_.filter.enabled) {
+    const double fs = 1.0 / config_.dt;
+    for (auto* f : {&f_x_, &f_theta_, &f_xdot_, &f_thetadot_}) f->emplace(config_.filter.cutoff_hz, fs);
+  }
+  hard_limit_ = config_.homing.expected_half_length - config_.hard_margin;
+  soft_limit_ = hard_limit_ - config_.soft_margin;
+
+  info_.kind = "rig";
+  char d[256];
+  if (hw_.simulated)
+    std::snprintf(d, sizeof d, "simulated rig (%s model, edges from %.0f us sub-steps, U = %.2f V)",
+                  std::string(sim::to_string(config_.simulated.model.model)).c_str(),
+                  config_.simulated.substep_s * 1e6, config_.amplitude);
+  else
+    std::snprintf(d, sizeof d, "Raspberry Pi rig (%s, PWM pwmchip%d/pwm%d at %.0f Hz, U = %.2f V)",
+                  config_.pins.chip.c_str(), config_.pwm.chip, config_.pwm.channel,
+                  config_.pwm.frequency_hz, config_.amplitude);
+  info_.description = d;
+  info_.dt = config_.dt;
+  info_.amplitude = config_.amplitude;
+  info_.max_voltage = config_.motor.max_voltage;
+  info_.track_limit = hard_limit_;
+  info_.lockstep = hw_.simulated != nullptr && config_.simulated_lockstep;
+  info_.arbitrary_reset = false;
+#ifdef PENDULUM_HAVE_SYSTEMD
+  std::uint64_t usec = 0;
+  if (!hw_.simulated && sd_watchdog_enabled(0, &usec) > 0)
+    sd_watchdog_interval_ns_ = static_cast<std::int64_t>(usec) * 1000 / 3;
+#endif
+}
+
+RigBackend::~RigBackend() {
+  deactivate();
+  unregister_safe_stop(safe_stop_);
+}
+
+std::string RigBackend::fault_reason() const {
+  std::lock_guard lock(mutex_);
+  return state_.load() == BackendState::fault ? std::string(fault_) : std::string();
+}
+
+void RigBackend::latch_fault(const char* reason) noexcept {
+  motor_.disable();
+  applied_ = 0.0;
+  if (state_.load() != BackendState::fault) {
+    std::snprintf(fault_, sizeof fault_, "%s", reason);
+    ++stats_.faults;
+  }
+  state_.store(BackendState::fault);
+}
+
+RigBackend::Counts RigBackend::sample_pins() {
+  if (!hw_.threaded_encoders) {
+    cart_->poll();
+    pendulum_->poll();
+  }
+  Counts c;
+  c.cart = config_.encoders.cart_direction * cart_->read().count;
+  c.pendulum = config_.encoders.pendulum_direction * pendulum_->read().count;
+  c.left = hw_.left_switch->read();
+  c.right = hw_.right_switch->read();
+  return c;
+}
+
+void RigBackend::measure(std::int64_t t_ns, const Counts& c, bool first) {
+  const double mpc = config_.encoders.metres_per_count;
+  const double rad_per_count = kTwoPi / config_.encoders.pendulum_counts_per_rev;
+  const double x = (static_cast<double>(c.cart) - homing_.cart_zero_count) * mpc;
+  const double theta_u = static_cast<double>(c.pendulum - homing_.pendulum_zero_count) * rad_per_count;
+  double xdot = 0.0, thetadot = 0.0;
+  if (!first && t_ns > prev_t_ns_) {
+    const double dt = static_cast<double>(t_ns - prev_t_ns_) * 1e-9;
+    xdot = static_cast<double>(c.cart - prev_cart_) * mpc / dt;
+    thetadot = static_cast<double>(c.pendulum - prev_pendulum_) * rad_per_count / dt;
+  }
+  raw_ = {x, xdot, wrap(theta_u), thetadot};
+  if (f_x_) {
+    if (first) {
+      f_x_->reset(x);
+      f_theta_->reset(theta_u);
+      f_xdot_->reset(0.0);
+      f_thetadot_->reset(0.0);
+    }
+    theta_unwrapped_filtered_ = f_theta_->filter(theta_u);
+    filtered_ = {f_x_->filter(x), f_xdot_->filter(xdot), wrap(theta_unwrapped_filtered_),
+                 f_thetadot_->filter(thetadot)};
+  } else {
+    filtered_ = raw_;
+  }
+  prev_t_ns_ = t_ns;
+  prev_cart_ = c.cart;
+  prev_pendulum_ = c.pendulum;
+  have_previous_ = true;
+}
+
+Sample RigBackend::read(const Tick& tick) noexcept {
+  std::lock_guard lock(mutex_);
+  const std::int64_t entered = wall_.now_ns();
+  std::int64_t t_ns = entered;
+  if (hw_.simulated) {
+    // The simulated rig's physics follows the daemon's ticks, period by period.
+    hw_.simulated->sleep_until_ns(hw_.simulated->now_ns() +
+                                  static_cast<std::int64_t>(tick.periods) * seconds_to_ns(config_.dt));
+    t_ns = hw_.simulated->now_ns();
+  } else {
+    const std::int64_t late = entered - tick.now_ns;
+    stats_.max_latency_ns = std::max(stats_.max_latency_ns, late);
+    stats_.mean_latency_ns += (static_cast<double>(late) - stats_.mean_latency_ns) /
+                              static_cast<double>(stats_.ticks + 1);
+  }
+  if (stats_.ticks > 0) {
+    const std::int64_t expected = static_cast<std::int64_t>(tick.periods) * seconds_to_ns(config_.dt);
+    stats_.max_jitter_ns = std::max<std::int64_t>(stats_.max_jitter_ns, std::llabs(tick.now_ns - last_tick_ns_ - expected));
+  }
+  if (tick.periods > 1) stats_.overruns += tick.periods - 1;
+  ++stats_.ticks;
+  last_tick_ns_ = tick.now_ns;
+
+  Counts c;
+  try {
+    c = sample_pins();
+  } catch (...) {
+    latch_fault("reading the pins failed (GPIO error)");
+    return {filtered_, true};
+  }
+  measure(t_ns, c, !have_previous_);
+
+  const double x = raw_.x;
+  limit_engaged_ = c.left || c.right || (homed_ && std::fabs(x) > hard_limit_);
+  if (state_.load() == BackendState::active && homed_) {
+    char why[160];
+    if (c.left || c.right) {
+      std::snprintf(why, sizeof why, "%s limit switch closed at x = %.4f m", c.left ? "left" : "right", x);
+      latch_fault(why);
+    } else if (std::fabs(x) > hard_limit_) {
+      std::snprintf(why, sizeof why, "hard limit: |x| = %.4f m > %.4f m", std::fabs(x), hard_limit_);
+      latch_fault(why);
+    }
+  }
+  const EncoderReading rc = cart_->read(), rp = pendulum_->read();
+  const std::uint64_t errors = rc.illegal + rc.redundant + rc.dropped + rp.illegal + rp.redundant + rp.dropped;
+  if (errors != reported_encoder_errors_) {
+    reported_encoder_errors_ = errors;
+    if (config_.fault_on_encoder_error && state_.load() == BackendState::active)
+      latch_fault("encoder error: lost or illegal edges (see statistics)");
+  }
+#ifdef PENDULUM_HAVE_SYSTEMD
+  if (sd_watchdog_interval_ns_ > 0 && entered - sd_last_ns_ > sd_watchdog_interval_ns_) {
+    sd_last_ns_ = entered;
+    sd_notify(0, "WATCHDOG=1");
+  }
+#endif
+  stats_.max_read_ns = std::max(stats_.max_read_ns, wall_.now_ns() - entered);
+  const bool use_filtered = config_.filter.enabled && config_.filter.publish_filtered;
+  return {use_filtered ? filtered_ : raw_, limit_engaged_};
+}
+
+void RigBackend::write(double voltage) noexcept {
+  std::lock_guard lock(mutex_);
+  last_write_ns_.store(hw_.clock->now_ns(), std::memory_order_relaxed);
+  if (state_.load() != BackendState::active || !std::isfinite(voltage)) voltage = 0.0;
+  if ((raw_.x > soft_limit_ && voltage > 0.0) || (raw_.x < -soft_limit_ && voltage < 0.0)) {
+    voltage = 0.0;
+    ++stats_.soft_limit_zeroed;
+  }
+  try {
+    applied_ = motor_.apply(voltage).applied_voltage;
+  } catch (...) {
+    latch_fault("writing the motor pins failed (PWM or GPIO error)");
+  }
+}
+
+void RigBackend::check_motor_watchdog(std::int64_t now_ns) noexcept {
+  if (config_.motor_timeout_s <= 0.0 || state_.load() != BackendState::active) return;
+  const std::int64_t age = now_ns - last_write_ns_.load(std::memory_order_relaxed);
+  if (age <= seconds_to_ns(config_.motor_timeout_s)) return;
+  std::lock_guard lock(mutex_);
+  if (applied_ == 0.0 && hw_.pwm->duty() == 0.0) return;  // nothing is driven: nothing to stop
+  char why[160];
+  std::snprintf(why, sizeof why, "motor watchdog: no command for %.3f s while driving (control thread stalled)",
+                static_cast<double>(age) * 1e-9);
+  latch_fault(why);
+}
+
+Status RigBackend::home() {
+  const std::int64_t period = seconds_to_ns(config_.homing.period_s);
+  Homing h(config_.homing, config_.encoders.metres_per_count);
+  spdlog::info("rig: homing (find both switches, centre, wait for the pendulum to hang still)");
+  try {
+    std::lock_guard lock(mutex_);
+    motor_.disable();
+    motor_.enable();
+    std::int64_t t = hw_.clock->now_ns();
+    std::int64_t last_notify = t;
+    Homing::Phase logged = Homing::Phase::start;
+    while (!h.finished()) {
+      t += period;
+      hw_.clock->sleep_until_ns(t);
+      const Counts c = sample_pins();
+      const double v = h.step({t, c.cart, c.pendulum, c.left, c.right});
+      motor_.apply(v);
+      last_write_ns_.store(t, std::memory_order_relaxed);
+      if (h.phase() != logged) {
+        logged = h.phase();
+        spdlog::debug("rig: homing phase {}", Homing::name(logged));
+      }
+      if (t - last_notify > kNsPerS) {
+        last_notify = t;
+        keep_systemd_happy(Homing::name(h.phase()));
+      }
+    }
+    motor_.apply(0.0);
+    if (!h.succeeded()) {
+      motor_.disable();
+      spdlog::error("rig: {}", h.failure());
+      return Status::error(Status::Code::unavailable, h.failure());
+    }
+    homing_ = h.result();
+    homed_ = true;
+    ++stats_.homings;
+    hard_limit_ = std::min(config_.homing.expected_half_length, homing_.half_length) - config_.hard_margin;
+    soft_limit_ = hard_limit_ - config_.soft_margin;
+    have_previous_ = false;
+  } catch (const std::exception& e) {
+    motor_.disable();
+    return Status::error(Status::Code::fault, std::string("homing aborted: ") + e.what());
+  }
+  spdlog::info("rig: homed: track {:.4f} m between switches, x = 0 at count {:.1f}, theta = 0 at count {}",
+               2.0 * homing_.half_length, homing_.cart_zero_count, homing_.pendulum_zero_count);
+  return Status::success();
+}
+
+Status RigBackend::activate() {
+  if (state_.load() == BackendState::fault) return Status::error(Status::Code::fault, fault_reason());
+  if (state_.load() == BackendState::active) return Status::success();
+  if (config_.homing.on_activate || !homed_) {
+    if (config_.homing.on_activate) {
+      const Status s = home();
+      if (!s.ok()) return s;
+    } else {
+      // No homing: the power-on position is x = 0 and the current angle theta = 0 (bench use).
+      const Counts c = sample_pins();
+      homing_.cart_zero_count = static_cast<double>(c.cart);
+      homing_.pendulum_zero_count = c.pendulum;
+      homing_.half_length = config_.homing.expected_half_length;
+      homed_ = true;
+      spdlog::warn("rig: homing.on_activate is false: x = 0 and theta = 0 where the rig is now");
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    motor_.enable();
+    applied_ = 0.0;
+    last_write_ns_.store(hw_.clock->now_ns());
+    have_previous_ = false;
+    state_.store(BackendState::active);
+  }
+  start_threads();
+  return Status::success();
+}
+
+void RigBackend::deactivate() noexcept {
+  stop_threads();
+  {
+    std::lock_guard lock(mutex_);
+    motor_.disable();
+    applied_ = 0.0;
+    if (state_.load() == BackendState::active) state_.store(BackendState::inactive);
+  }
+  if (stats_.ticks > 0) {
+    try {
+      const RigStatistics s = statistics();
+      spdlog::info("rig: {} ticks, {} overruns, latency max {:.3f} ms mean {:.3f} ms, jitter max {:.3f} ms, "
+                   "read() max {:.3f} ms, encoder errors cart {}/{}/{} pendulum {}/{}/{} "
+                   "(illegal/lost/dropped), soft-limit zeroed {}, faults {}",
+                   s.ticks, s.overruns, s.max_latency_ns * 1e-6, s.mean_latency_ns * 1e-6,
+                   s.max_jitter_ns * 1e-6, s.max_read_ns * 1e-6, s.cart.illegal, s.cart.redundant,
+                   s.cart.dropped, s.pendulum.illegal, s.pendulum.redundant, s.pendulum.dropped,
+                   s.soft_limit_zeroed, s.faults);
+    } catch (...) {
+    }
+  }
+}
+
+Status RigBackend::clear_fault() {
+  if (state_.load() != BackendState::fault) return Status::success();
+  spdlog::warn("rig: clearing fault '{}': re-homing", fault_reason());
+  {
+    std::lock_guard lock(mutex_);
+    homed_ = false;
+    homing_ = {};
+  }
+  const Status s = home();
+  if (!s.ok()) return s;  // still in fault, with the old reason
+  {
+    std::lock_guard lock(mutex_);
+    fault_[0] = '\0';
+    motor_.enable();
+    applied_ = 0.0;
+    last_write_ns_.store(hw_.clock->now_ns());
+    state_.store(BackendState::active);
+  }
+  start_threads();
+  return Status::success();
+}
+
+Status RigBackend::start_reset(const ResetRequest& request, ResetProgress& progress, Sample& reached) {
+  if (request.kind == ResetRequest::Kind::state)
+    return Status::error(Status::Code::unsupported,
+                         "the rig can only reset from rest (hanging, cart at x = 0), not to a given state");
+  if (state_.load() == BackendState::fault) return Status::error(Status::Code::fault, fault_reason());
+  if (state_.load() != BackendState::active || !homed_)
+    return Status::error(Status::Code::unavailable, "the rig is not active (not homed yet)");
+  std::lock_guard lock(mutex_);
+  reset_.start(prev_t_ns_);
+  ++stats_.resets;
+  progress = ResetProgress::in_progress;
+  reached = {raw_, limit_engaged_};
+  return Status::success();
+}
+
+ResetProgress RigBackend::reset_tick(const Sample& /*latest*/, double& voltage) noexcept {
+  std::lock_guard lock(mutex_);
+  if (state_.load() != BackendState::active) {
+    voltage = 0.0;
+    return ResetProgress::done;
+  }
+  voltage = reset_.step(prev_t_ns_, raw_.x, raw_.xdot, raw_.theta, raw_.thetadot);
+  if (!reset_.done()) return ResetProgress::in_progress;
+  voltage = 0.0;
+  if (reset_.timed_out()) {
+    ++stats_.reset_timeouts;
+    spdlog::warn("rig: reset: not at rest after {:.0f} s (theta = {:.3f} rad, thetadot = {:.3f} rad/s); "
+                 "ready anyway", reset_.waited_s(), raw_.theta, raw_.thetadot);
+  }
+  return ResetProgress::done;
+}
+
+RigStatistics RigBackend::statistics() const {
+  std::lock_guard lock(mutex_);
+  RigStatistics s = stats_;
+  s.cart = cart_->read();
+  s.pendulum = pendulum_->read();
+  return s;
+}
+
+void RigBackend::start_threads() {
+  if (hw_.threaded_encoders) {
+    cart_->start_thread(config_.encoder_priority);
+    pendulum_->start_thread(config_.encoder_priority);
+  }
+  if (hw_.simulated || config_.motor_timeout_s <= 0.0 || watchdog_running_.exchange(true)) return;
+  watchdog_ = std::thread([this] {
+    MonotonicClock clock;
+    std::int64_t next = clock.now_ns(), last_log = next;
+    while (watchdog_running_.load()) {
+      next += 10'000'000;
+      clock.sleep_until_ns(next);
+      check_motor_watchdog(hw_.clock->now_ns());
+      if (next - last_log > 60 * kNsPerS) {
+        last_log = next;
+        const RigStatistics s = statistics();
+        spdlog::info("rig: {} ticks, {} overruns, latency max {:.3f} ms, jitter max {:.3f} ms, encoder "
+                     "errors {} cart / {} pendulum", s.ticks, s.overruns, s.max_latency_ns * 1e-6,
+                     s.max_jitter_ns * 1e-6, s.cart.illegal + s.cart.redundant + s.cart.dropped,
+                     s.pendulum.illegal + s.pendulum.redundant + s.pendulum.dropped);
+      }
+    }
+  });
+}
+
+void RigBackend::stop_threads() noexcept {
+  if (watchdog_running_.exchange(false) && watchdog_.joinable()) watchdog_.join();
+  cart_->stop_thread();
+  pendulum_->stop_thread();
+}
+
+}  // namespace pendulum::lli::hw

@@ -1,0 +1,110 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "pendulum/lli/hw/homing.hpp"
+#include "rig_fixture.hpp"
+
+using namespace pendulum::lli::hw;
+using pendulum::lli::BackendState;
+
+TEST_CASE("homing on the simulated rig finds both ends and centres within one count", "[homing]") {
+  for (double start_x : {0.1, -0.3, 0.41 /* on the right switch */}) {
+    RigConfig c = rigtest::quick_config();
+    c.simulated.start = {start_x, 0.0, 0.0, 0.0};
+    auto rig = rigtest::make(c);
+    REQUIRE(rig->activate().ok());
+    CHECK(rig->state() == BackendState::active);
+    SimRig& sim = *rig->simulated_rig();
+    const double mpc = c.encoders.metres_per_count;
+    const HomingResult& h = rig->homing_result();
+    // The switches are at +-switch_position physically; the counts found must span exactly that.
+    CHECK(2.0 * h.half_length == Approx(2.0 * c.simulated.switch_position).margin(2.0 * mpc));
+    // x = 0 is the physical middle, to one count.
+    const double true_x_of_zero = (h.cart_zero_count - 0.0) * mpc + c.simulated.start.x;
+    CHECK(std::fabs(true_x_of_zero) <= mpc);
+    // The measured x agrees with the truth to one count, and the pendulum was zeroed hanging.
+    pendulum::lli::Tick tick{0, 0, 1};
+    const auto sample = rig->read(tick);
+    CHECK(std::fabs(sample.state.x - sim.true_state().x) <= 1.5 * mpc);
+    CHECK(std::fabs(sim.true_state().x) < c.homing.centre_tolerance + 2 * mpc);
+    CHECK(std::fabs(sample.state.theta - sim.true_state().theta) <= 2.0 * 2 * M_PI / 2400);
+    CHECK(sim.end_stop_hits() == 0);
+  }
+}
+
+TEST_CASE("homing refuses, with the reason, when the pendulum keeps swinging", "[homing]") {
+  RigConfig c = rigtest::quick_config();
+  c.simulated.model.k_nu = 0.0;          // an undamped pendulum never comes to rest
+  c.simulated.start = {0.0, 0.0, 0.4, 0.0};
+  c.homing.max_wait_s = 3.0;
+  auto rig = rigtest::make(c);
+  const auto status = rig->activate();
+  CHECK_FALSE(status.ok());
+  CHECK_THAT(status.message, Catch::Contains("pendulum is still moving"));
+  CHECK(rig->state() == BackendState::inactive);
+  CHECK_FALSE(rig->simulated_rig()->enable().level());  // motor left disabled
+}
+
+TEST_CASE("homing detects a reversed cart encoder and a wrong track length", "[homing]") {
+  RigConfig c = rigtest::quick_config();
+  c.simulated.cart_direction = -1;
+  auto rig = rigtest::make(c);
+  const auto s = rig->activate();
+  CHECK_FALSE(s.ok());
+  CHECK_THAT(s.message, Catch::Contains("cart_direction"));
+  CHECK_FALSE(rig->simulated_rig()->enable().level());
+
+  RigConfig d = rigtest::quick_config();
+  d.simulated.switch_position = 0.35;
+  d.simulated.end_stop = 0.37;
+  auto rig2 = rigtest::make(d);
+  const auto s2 = rig2->activate();
+  CHECK_FALSE(s2.ok());
+  CHECK_THAT(s2.message, Catch::Contains("half track length"));
+}
+
+TEST_CASE("homing state machine: both switches pressed is a wiring error", "[homing]") {
+  Homing h(HomingConfig{}, 4e-5);
+  CHECK(h.step({0, 0, 0, true, true}) == 0.0);
+  CHECK(h.phase() == Homing::Phase::failed);
+  CHECK_THAT(h.failure(), Catch::Contains("both limit switches"));
+}
+
+TEST_CASE("homing state machine: a seek that never ends times out", "[homing]") {
+  HomingConfig k;
+  k.seek_timeout_s = 2.0;
+  Homing h(k, 4e-5);
+  double v = 0;
+  std::int64_t count = 0;
+  for (int i = 0; i < 3000 && !h.finished(); ++i) {
+    v = h.step({i * 1'000'000LL, count, 0, false, false});
+    count -= 1;  // the cart moves left but no switch ever closes
+  }
+  CHECK(v == 0.0);
+  CHECK(h.phase() == Homing::Phase::failed);
+  CHECK_THAT(h.failure(), Catch::Contains("seek_left_fast"));
+}
+
+TEST_CASE("reset sequencer: centres, waits for rest, and gives up after max_wait", "[homing]") {
+  ResetConfig k;
+  k.hold_s = 1.0;
+  k.max_wait_s = 10.0;
+  ResetSequencer r(k);
+  r.start(0);
+  CHECK(r.step(0, 0.1, 0.0, 0.0, 0.0) < 0.0);  // drive back towards 0
+  CHECK(r.step(1, -0.1, 0.0, 0.0, 0.0) > 0.0);
+  CHECK(r.step(2, 0.0, 0.0, 0.3, 0.0) == 0.0);  // centred; pendulum swinging
+  CHECK(r.phase() == ResetSequencer::Phase::settle);
+  std::int64_t t = 3;
+  for (; t < 900'000'000; t += 50'000'000) r.step(t, 0.0, 0.0, 0.0, 0.0);
+  CHECK_FALSE(r.done());  // 0.9 s < hold_s
+  for (; t < 1'100'000'000; t += 50'000'000) r.step(t, 0.0, 0.0, 0.0, 0.0);
+  CHECK(r.done());
+  CHECK_FALSE(r.timed_out());
+
+  r.start(0);
+  for (std::int64_t u = 0; u <= 11'000'000'000LL && !r.done(); u += 50'000'000) r.step(u, 0.0, 0.0, 1.0, 2.0);
+  CHECK(r.done());
+  CHECK(r.timed_out());
+}
