@@ -1,0 +1,75 @@
+#pragma once
+// The agent YAML of pendulum-dqn: seed, model, task, env, eval (the team's shared layout) and the
+// `dqn:` section, whose keys are named as in paper.md §4 / Stable-Baselines3 so that the paper's
+// hyperparameters can be copied across unchanged.
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pendulum/env/make_environment.hpp"
+#include "pendulum/nn/mlp.hpp"
+#include "pendulum/sim/parameters.hpp"
+#include "pendulum/sim/task.hpp"
+
+namespace pendulum::dqn {
+
+enum class TrainFrequencyUnit { step, episode };
+
+struct DqnConfig {
+  std::vector<int> net_arch{256, 256};      // hidden layers; input 5 and output 3 are the task's
+  nn::Init init = nn::Init::pytorch;
+  double learning_rate = 3e-4;
+  double gamma = 0.995;
+  int buffer_size = 50000;
+  int batch_size = 1024;
+  std::int64_t learning_starts = 0;
+  int train_freq = 1;                       // train every `train_freq` units ...
+  TrainFrequencyUnit train_freq_unit = TrainFrequencyUnit::episode;  // ... of episodes or steps
+  int gradient_steps = -1;                  // per training; -1 = as many as env steps since the last
+  int target_update_interval = 1000;        // env steps between target updates
+  double tau = 1.0;                         // 1 = hard copy, < 1 = Polyak averaging
+  double exploration_initial_eps = 0.17787752200089602;
+  double exploration_final_eps = 0.17787752200089602;
+  double exploration_fraction = 0.1;        // of total_timesteps, linear decay initial -> final
+  double max_grad_norm = 10.0;
+  bool double_dqn = false;
+  // The paper's SB3 version stored episodes ended by the 800-step limit as terminal (no bootstrap).
+  bool time_limit_as_terminal = true;
+  std::int64_t total_timesteps = 150000;
+  int threads = 0;                          // 0 = auto (2 shards for batches >= 256, else 1)
+  // Cache the target network's Q(s') per replay slot between target copies (exact; tau = 1 only).
+  bool target_cache = true;
+  // last.pb is rewritten at the first episode end after every this many steps (and at the end).
+  int checkpoint_every_steps = 5000;
+
+  double epsilon(std::int64_t step) const;  // SB3's linear schedule
+  int resolved_threads() const;
+};
+
+struct EvalConfig {
+  int every_steps = 5000;                   // 0 = never during training
+  double theta0_first_deg = 10.0;           // linspace(first, last, episodes), endpoints included
+  double theta0_last_deg = -10.0;
+  int episodes = 10;
+  double target_score = 0.90;               // summary.json reports when it was first reached
+  bool stop_at_target = false;              // end the run once the target score is reached
+
+  std::vector<double> theta0_rad() const;
+};
+
+struct RunConfig {
+  std::uint64_t seed = 1;
+  sim::Parameters model{};
+  sim::TaskConfig task{};
+  env::EnvironmentSpec env{};  // endpoint, action_noise_percent, timeout_ms (+ model, task, seed)
+  EvalConfig eval{};
+  DqnConfig dqn{};
+  std::string yaml;            // the whole configuration as used (after --set), for the run folder
+};
+
+// Reads and validates every section; throws agents::ConfigError naming the key and `source`.
+RunConfig read_run_config(const YAML::Node& root, const std::string& source);
+
+}  // namespace pendulum::dqn

@@ -1,0 +1,161 @@
+#include "pendulum/dqn/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "pendulum/agents/config.hpp"
+
+namespace pendulum::dqn {
+
+using agents::ConfigError;
+using agents::ConfigMap;
+
+double DqnConfig::epsilon(std::int64_t step) const {
+  const double progress = double(step) / double(total_timesteps);
+  if (progress > exploration_fraction || exploration_fraction <= 0.0) return exploration_final_eps;
+  return exploration_initial_eps +
+         (exploration_final_eps - exploration_initial_eps) * progress / exploration_fraction;
+}
+
+int DqnConfig::resolved_threads() const {
+  if (threads > 0) return threads;
+  const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+  // Measured (agents/dqn/README.md): splitting pays from batch 256 on; below, the hand-off costs
+  // more than the half-batch saves.
+  return batch_size >= 256 ? std::min(2, hw) : 1;
+}
+
+std::vector<double> EvalConfig::theta0_rad() const {
+  std::vector<double> out;
+  for (int i = 0; i < episodes; ++i) {
+    const double f = episodes == 1 ? 0.0 : double(i) / double(episodes - 1);
+    out.push_back((theta0_first_deg + f * (theta0_last_deg - theta0_first_deg)) * M_PI / 180.0);
+  }
+  return out;
+}
+
+namespace {
+
+template <class T>
+T positive(ConfigMap& m, const std::string& key, T fallback) {
+  const T v = m.get<T>(key, fallback);
+  if (!(v > T(0))) m.fail(key, "must be positive");
+  return v;
+}
+
+double probability(ConfigMap& m, const std::string& key, double fallback) {
+  const double v = m.get<double>(key, fallback);
+  if (!(v >= 0.0 && v <= 1.0)) m.fail(key, "must be in [0, 1]");
+  return v;
+}
+
+DqnConfig read_dqn(ConfigMap m) {
+  DqnConfig c;
+  c.net_arch = m.get<std::vector<int>>("net_arch", c.net_arch);
+  if (c.net_arch.empty()) m.fail("net_arch", "must list at least one hidden layer size");
+  for (int s : c.net_arch)
+    if (s <= 0 || s > 4096) m.fail("net_arch", "sizes must be in 1..4096");
+  try {
+    c.init = nn::parse_init(m.get<std::string>("init", "pytorch"));
+  } catch (const std::invalid_argument& e) {
+    m.fail("init", e.what());
+  }
+  c.learning_rate = positive(m, "learning_rate", c.learning_rate);
+  c.gamma = probability(m, "gamma", c.gamma);
+  c.buffer_size = positive(m, "buffer_size", c.buffer_size);
+  c.batch_size = positive(m, "batch_size", c.batch_size);
+  if (c.batch_size > 65536) m.fail("batch_size", "must be at most 65536");
+  c.learning_starts = m.get<std::int64_t>("learning_starts", c.learning_starts);
+  if (c.learning_starts < 0) m.fail("learning_starts", "must be >= 0");
+  if (m.has("train_freq")) {
+    // SB3 spelling: an integer (steps) or [n, "episode" | "step"].
+    const YAML::Node n = m.get<YAML::Node>("train_freq", YAML::Node());
+    if (n.IsScalar()) {
+      c.train_freq = m.get<int>("train_freq", 1);
+      c.train_freq_unit = TrainFrequencyUnit::step;
+    } else if (n.IsSequence() && n.size() == 2) {
+      try {
+        c.train_freq = n[0].as<int>();
+        const auto unit = n[1].as<std::string>();
+        if (unit == "episode")
+          c.train_freq_unit = TrainFrequencyUnit::episode;
+        else if (unit == "step")
+          c.train_freq_unit = TrainFrequencyUnit::step;
+        else
+          m.fail("train_freq", "unit must be 'episode' or 'step', not '" + unit + "'");
+      } catch (const YAML::Exception&) {
+        m.fail("train_freq", "must be an integer or [n, episode|step]");
+      }
+    } else {
+      m.fail("train_freq", "must be an integer or [n, episode|step]");
+    }
+    if (c.train_freq <= 0) m.fail("train_freq", "must be positive");
+  }
+  c.gradient_steps = m.get<int>("gradient_steps", c.gradient_steps);
+  if (c.gradient_steps == 0 || c.gradient_steps < -1)
+    m.fail("gradient_steps", "must be positive or -1 (as many as the steps collected)");
+  c.target_update_interval = positive(m, "target_update_interval", c.target_update_interval);
+  c.tau = m.get<double>("tau", c.tau);
+  if (!(c.tau > 0.0 && c.tau <= 1.0)) m.fail("tau", "must be in (0, 1]");
+  c.exploration_initial_eps = probability(m, "exploration_initial_eps", c.exploration_initial_eps);
+  c.exploration_final_eps = probability(m, "exploration_final_eps", c.exploration_final_eps);
+  c.exploration_fraction = probability(m, "exploration_fraction", c.exploration_fraction);
+  c.max_grad_norm = positive(m, "max_grad_norm", c.max_grad_norm);
+  c.double_dqn = m.get<bool>("double_dqn", c.double_dqn);
+  c.time_limit_as_terminal = m.get<bool>("time_limit_as_terminal", c.time_limit_as_terminal);
+  c.total_timesteps = positive(m, "total_timesteps", c.total_timesteps);
+  c.threads = m.get<int>("threads", c.threads);
+  if (c.threads < 0 || c.threads > 64) m.fail("threads", "must be 0 (auto) or 1..64");
+  c.target_cache = m.get<bool>("target_cache", c.target_cache);
+  c.checkpoint_every_steps = positive(m, "checkpoint_every_steps", c.checkpoint_every_steps);
+  m.finish();
+  return c;
+}
+
+EvalConfig read_eval(ConfigMap m) {
+  EvalConfig c;
+  c.every_steps = m.get<int>("every_steps", c.every_steps);
+  if (c.every_steps < 0) m.fail("every_steps", "must be >= 0 (0 = no evaluation)");
+  if (m.has("theta0_deg")) {
+    const auto v = m.get<std::vector<double>>("theta0_deg", {});
+    if (v.size() != 2) m.fail("theta0_deg", "must be [first, last] (degrees, linspace endpoints)");
+    c.theta0_first_deg = v[0];
+    c.theta0_last_deg = v[1];
+  }
+  c.episodes = positive(m, "episodes", c.episodes);
+  c.target_score = m.get<double>("target_score", c.target_score);
+  c.stop_at_target = m.get<bool>("stop_at_target", c.stop_at_target);
+  m.finish();
+  return c;
+}
+
+}  // namespace
+
+RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
+  RunConfig rc;
+  ConfigMap top(root, source);
+  const auto seed = top.get<std::int64_t>("seed", 1);
+  if (seed < 0) top.fail("seed", "must be >= 0");
+  rc.seed = std::uint64_t(seed);
+  rc.model = agents::read_parameters(top.child("model"));
+  rc.task = agents::read_task(top.child("task"));
+  {
+    ConfigMap e = top.child("env");
+    rc.env.endpoint = e.get<std::string>("endpoint", "local");
+    rc.env.action_noise_percent = e.get<double>("action_noise_percent", 0.0);
+    if (!(rc.env.action_noise_percent >= 0.0)) e.fail("action_noise_percent", "must be >= 0");
+    rc.env.timeout_ms = positive(e, "timeout_ms", 5000);
+    e.finish();
+  }
+  rc.env.parameters = rc.model;
+  rc.env.task = rc.task;
+  rc.env.seed = rc.seed;
+  rc.eval = read_eval(top.child("eval"));
+  rc.dqn = read_dqn(top.child("dqn"));
+  top.finish();
+  rc.yaml = YAML::Dump(root);
+  return rc;
+}
+
+}  // namespace pendulum::dqn

@@ -1,0 +1,259 @@
+// pendulum-dqn: train | eval | run | bench (agents/dqn/README.md).
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "pendulum/agents/config.hpp"
+#include "pendulum/dqn/bench.hpp"
+#include "pendulum/dqn/checkpoint.hpp"
+#include "pendulum/dqn/config.hpp"
+#include "pendulum/dqn/evaluation.hpp"
+#include "pendulum/dqn/trainer.hpp"
+
+namespace fs = std::filesystem;
+using namespace pendulum;
+
+namespace {
+
+std::atomic<bool> g_interrupt{false};
+extern "C" void on_signal(int) { g_interrupt.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+struct Common {
+  std::vector<std::string> overrides;
+  std::string env;
+};
+
+dqn::RunConfig load(const fs::path& file, const Common& common) {
+  auto root = agents::load_config(file, common.overrides);
+  if (!common.env.empty()) root["env"]["endpoint"] = common.env;
+  return dqn::read_run_config(root, file.string());
+}
+
+dqn::RunConfig config_of_checkpoint(const v1::DqnCheckpoint& ck, const fs::path& ck_path,
+                                    const std::string& config_file, const Common& common) {
+  if (!config_file.empty()) return load(config_file, common);
+  // The configuration the network was trained with, plus this command's overrides.
+  const fs::path tmp = fs::temp_directory_path() / fmt::format("pendulum-dqn-{}.yaml", ::getpid());
+  { std::ofstream(tmp) << ck.config_yaml(); }
+  try {
+    auto root = agents::load_config(tmp, common.overrides);
+    fs::remove(tmp);
+    if (!common.env.empty()) root["env"]["endpoint"] = common.env;
+    return dqn::read_run_config(root, ck_path.string() + " (embedded configuration)");
+  } catch (...) {
+    fs::remove(tmp);
+    throw;
+  }
+}
+
+int cmd_train(const std::string& config, const std::string& run_dir, const std::string& resume,
+              std::int64_t stop_after, const Common& common) {
+  dqn::TrainOptions opt;
+  if (!resume.empty()) {
+    opt.resume = true;
+    opt.run_dir = resume;
+    if (!run_dir.empty() && fs::path(run_dir) != fs::path(resume))
+      throw std::runtime_error("--resume DIR continues DIR; do not give a different --run-dir");
+    opt.config = load(config.empty() ? fs::path(resume) / "config.yaml" : fs::path(config), common);
+  } else {
+    if (config.empty() || run_dir.empty()) throw std::runtime_error("train needs --config FILE and --run-dir DIR");
+    opt.run_dir = run_dir;
+    opt.config = load(config, common);
+  }
+  opt.stop_after_steps = stop_after;
+  opt.progress = ::isatty(STDERR_FILENO) != 0;
+  opt.interrupt = &g_interrupt;
+  install_signal_handlers();
+  const auto r = dqn::train(opt);
+  if (!r.complete) {
+    fmt::print(stderr, "stopped at step {} (episode {}); continue with: pendulum-dqn train --resume {}\n",
+               r.total_steps, r.episodes, opt.run_dir.string());
+    return g_interrupt.load() ? 130 : 3;
+  }
+  fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
+             r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
+  return 0;
+}
+
+int cmd_eval(const std::string& checkpoint, const std::string& config, std::vector<double> theta0_deg,
+             const std::string& trajectory, bool json, const Common& common) {
+  const auto ck = dqn::read_checkpoint(checkpoint);
+  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
+  dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  std::vector<double> theta0 = rc.eval.theta0_rad();
+  if (!theta0_deg.empty()) {
+    theta0.clear();
+    for (double d : theta0_deg) theta0.push_back(d * M_PI / 180.0);
+  }
+  std::ofstream traj;
+  dqn::TrajectorySink sink;
+  if (!trajectory.empty()) {
+    traj.open(trajectory);
+    if (!traj) throw std::runtime_error(trajectory + ": cannot write the trajectory");
+    traj << "episode_index,theta0,step,t,x,xdot,theta,thetadot,action,voltage,reward\n";
+    sink = [&](const dqn::TrajectoryRow& r) {
+      traj << fmt::format("{},{:.9g},{},{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{:.9g}\n", r.episode_index,
+                          r.theta0, r.step, r.t, r.state.x, r.state.xdot, r.state.theta, r.state.thetadot,
+                          r.action, r.voltage, r.reward);
+    };
+  }
+  dqn::EnvironmentSource envs(rc.env);
+  const auto results = dqn::evaluate_policy(net, envs.evaluation(0), theta0, sink);
+  const double score = dqn::mean_score(results);
+  if (json) {
+    std::string eps;
+    for (const auto& r : results)
+      eps += fmt::format("{}{{\"theta0\": {:.9g}, \"return\": {:.9g}, \"length\": {}}}", eps.empty() ? "" : ", ",
+                         r.theta0, r.normalised_return, r.length);
+    fmt::print("{{\"score\": {:.9g}, \"train_step\": {}, \"episodes\": [{}]}}\n", score, ck.train_step(), eps);
+  } else {
+    fmt::print("{:>3}  {:>9}  {:>8}  {:>6}\n", "#", "theta0", "return", "length");
+    for (size_t e = 0; e < results.size(); ++e)
+      fmt::print("{:>3}  {:>8.3f}°  {:>8.4f}  {:>6}\n", e, results[e].theta0 * 180.0 / M_PI,
+                 results[e].normalised_return, results[e].length);
+    fmt::print("score {:.4f} (mean normalised return of {} greedy episodes; checkpoint from step {}, U = {} V)\n",
+               score, results.size(), ck.train_step(), rc.model.U);
+  }
+  return 0;
+}
+
+int cmd_run(const std::string& checkpoint, const std::string& config, int episodes, const Common& common) {
+  const auto ck = dqn::read_checkpoint(checkpoint);
+  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
+  const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  install_signal_handlers();
+  auto env = env::make_environment(rc.env);
+  nn::Vector a, b;
+  float obs[sim::kObservationSize];
+  std::vector<double> inference_us, period_ms, returns;
+  std::vector<int> lengths;
+  using clock = std::chrono::steady_clock;
+  bool in_episode = false;
+  try {
+    for (int e = 0; e < episodes && !g_interrupt.load(); ++e) {
+      dqn::to_float(env->reset(), obs);
+      in_episode = true;
+      double total = 0.0;
+      int length = 0;
+      auto last = clock::now();
+      while (!g_interrupt.load()) {
+        const auto t0 = clock::now();
+        const int action = nn::argmax_action(net, obs, a, b);
+        const auto t1 = clock::now();
+        const auto tr = env->step(action);
+        const auto t2 = clock::now();
+        inference_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+        if (length > 0) period_ms.push_back(std::chrono::duration<double, std::milli>(t2 - last).count());
+        last = t2;
+        total += tr.reward;
+        ++length;
+        dqn::to_float(tr.observation, obs);
+        if (tr.terminated || tr.truncated) break;
+      }
+      in_episode = false;
+      returns.push_back(total / rc.task.episode_steps);
+      lengths.push_back(length);
+      fmt::print(stderr, "episode {}: return {:.4f}, {} steps\n", e, returns.back(), length);
+    }
+  } catch (...) {
+    // Leave the motor at 0 V on the way out, whatever failed.
+    if (in_episode) try { env->step(1); } catch (...) {}
+    throw;
+  }
+  if (in_episode) try { env->step(1); } catch (...) {}
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return double(NAN);
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
+  };
+  std::string rs;
+  for (size_t i = 0; i < returns.size(); ++i) rs += fmt::format("{}{:.6g}", i ? ", " : "", returns[i]);
+  fmt::print("{{\"episodes\": {}, \"returns\": [{}], \"steps\": {}, \"inference_us\": {{\"median\": {:.3f}, "
+             "\"p99\": {:.3f}, \"max\": {:.3f}}}, \"period_ms\": {{\"median\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}}}, "
+             "\"interrupted\": {}}}\n",
+             returns.size(), rs, inference_us.size(), quantile(inference_us, 0.5), quantile(inference_us, 0.99),
+             quantile(inference_us, 1.0), quantile(period_ms, 0.5), quantile(period_ms, 0.99),
+             quantile(period_ms, 1.0), g_interrupt.load() ? "true" : "false");
+  return g_interrupt.load() ? 130 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pendulum-dqn: DQN swing-up agent (Israilov et al. 2023, paper.md §4)"};
+  app.require_subcommand(1);
+  Common common;
+  auto add_common = [&](CLI::App* s) {
+    s->add_option("--set", common.overrides, "override a configuration key, e.g. --set model.U=2.4");
+    s->add_option("--env", common.env, "local (in-process twin) or the daemon, e.g. tcp://127.0.0.1:10010");
+  };
+
+  std::string config, run_dir, resume, checkpoint, trajectory;
+  std::int64_t stop_after = -1;
+  auto* train = app.add_subcommand("train", "train and write a run folder");
+  train->add_option("--config", config, "agent YAML (config/dqn-paper.yaml, config/dqn-fast.yaml)");
+  train->add_option("--run-dir", run_dir, "run folder to create");
+  train->add_option("--resume", resume, "continue the run in this folder from its last.pb");
+  train->add_option("--stop-after-steps", stop_after,
+                    "stop as if interrupted at the first episode end after N steps (tests)");
+  add_common(train);
+
+  std::vector<double> theta0_deg;
+  bool json = false;
+  auto* eval = app.add_subcommand("eval", "run the paper's evaluation protocol on a checkpoint");
+  eval->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  eval->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
+  eval->add_option("--theta0-deg", theta0_deg, "custom start angles [deg] instead of the protocol's")->delimiter(',');
+  eval->add_option("--trajectory", trajectory, "write every step of every episode to this CSV");
+  eval->add_flag("--json", json, "one JSON line instead of the table");
+  add_common(eval);
+
+  int episodes = 1;
+  auto* run = app.add_subcommand("run", "drive the daemon in real time with the greedy policy");
+  run->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  run->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
+  run->add_option("--episodes", episodes, "episodes to run (from the task's reset)")->check(CLI::PositiveNumber);
+  add_common(run);
+
+  dqn::BenchOptions bench_opt;
+  auto* bench = app.add_subcommand("bench", "learner speed as one JSON line");
+  bench->add_option("--batch", bench_opt.batches, "batch sizes")->delimiter(',');
+  bench->add_option("--threads", bench_opt.threads, "shards for the update (0 = as training would)");
+  bench->add_option("--seconds", bench_opt.seconds, "measuring time per figure");
+  bench->add_flag("--target-cache", bench_opt.target_cache, "also measure with the target cache on");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*train) return cmd_train(config, run_dir, resume, stop_after, common);
+    if (*eval) return cmd_eval(checkpoint, config, theta0_deg, trajectory, json, common);
+    if (*run) return cmd_run(checkpoint, config, episodes, common);
+    if (*bench) {
+      fmt::print("{}\n", dqn::run_bench(bench_opt));
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "pendulum-dqn: {}\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,287 @@
+// The DQN algorithm: replay ring, a tiny problem learned exactly, checkpoints, the target-update
+// schedule, resume = uninterrupted, and configuration errors.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "pendulum/agents/config.hpp"
+#include "pendulum/dqn/checkpoint.hpp"
+#include "pendulum/dqn/config.hpp"
+#include "pendulum/dqn/learner.hpp"
+#include "pendulum/dqn/replay_buffer.hpp"
+#include "pendulum/dqn/trainer.hpp"
+
+using namespace pendulum;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kData = PENDULUM_DQN_TEST_DATA;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("pendulum-dqn-test-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+dqn::RunConfig tiny(const std::vector<std::string>& overrides = {}) {
+  return dqn::read_run_config(agents::load_config(kData / "tiny.yaml", overrides), "tiny.yaml");
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// learning.csv without its wall_s column (the only field that may differ between runs).
+std::vector<std::string> learning_rows(const fs::path& p) {
+  std::vector<std::string> rows;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+    if (cols.size() == 6) cols.erase(cols.begin() + 4);
+    std::string joined;
+    for (const auto& c : cols) joined += c + ",";
+    rows.push_back(joined);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("the replay buffer wraps around and keeps the newest transitions") {
+  dqn::ReplayBuffer b(3, 2);
+  for (int i = 0; i < 5; ++i) {
+    const float o[2] = {float(i), 0.0f}, o2[2] = {float(i) + 0.5f, 1.0f};
+    b.add(o, i % 3, float(10 * i), o2, i == 4);
+  }
+  CHECK(b.size() == 3);
+  CHECK(b.full());
+  CHECK(b.position() == 2);
+  // Slots 0, 1 hold transitions 3, 4; slot 2 still holds transition 2.
+  CHECK(b.observation(0)[0] == 3.0f);
+  CHECK(b.observation(1)[0] == 4.0f);
+  CHECK(b.observation(2)[0] == 2.0f);
+  CHECK(b.next_observation(1)[0] == 4.5f);
+  CHECK(b.reward(0) == 30.0f);
+  CHECK(b.action(1) == 1);
+  CHECK(b.done(1));
+  CHECK_FALSE(b.done(0));
+  CHECK(b.serial(0) == 4);
+  CHECK(b.serial(2) == 3);
+  std::mt19937_64 rng(1);
+  std::vector<std::int32_t> idx(300);
+  b.sample(rng, idx.data(), 300);
+  int seen[3] = {0, 0, 0};
+  for (int i : idx) {
+    REQUIRE(i >= 0);
+    REQUIRE(i < 3);
+    ++seen[i];
+  }
+  CHECK(seen[0] > 50);
+  CHECK(seen[1] > 50);
+  CHECK(seen[2] > 50);
+}
+
+TEST_CASE("DQN learns the optimal Q of a two-state chain") {
+  // s0 --a0--> end, r = 0.5;  s0 --a1--> s1, r = 0;  s1 --a1--> end, r = 1;  s1 --a0--> end, r = 0.
+  // γ = 0.9: Q*(s0) = (0.5, 0.9), Q*(s1) = (0, 1).
+  for (const bool cache : {false, true})
+    for (const int threads : {1, 2}) {
+      dqn::ReplayBuffer b(4, 2);
+      const float s0[2] = {1, 0}, s1[2] = {0, 1};
+      b.add(s0, 0, 0.5f, s0, true);
+      b.add(s0, 1, 0.0f, s1, false);
+      b.add(s1, 1, 1.0f, s1, true);
+      b.add(s1, 0, 0.0f, s1, true);
+      dqn::LearnerConfig lc;
+      lc.sizes = {2, 16, 2};
+      lc.gamma = 0.9f;
+      lc.batch_size = 16;
+      lc.threads = threads;
+      lc.target_cache = cache;
+      lc.replay_capacity = 4;
+      lc.adam.learning_rate = 3e-3f;
+      dqn::Learner learner(lc, 1);
+      std::mt19937_64 rng(2);
+      std::vector<std::int32_t> idx(16);
+      for (int step = 1; step <= 3000; ++step) {
+        b.sample(rng, idx.data(), 16);
+        learner.update(b, idx.data());
+        if (step % 100 == 0) learner.update_target(1.0);
+      }
+      float q0[2], q1[2];
+      learner.q_values(s0, q0);
+      learner.q_values(s1, q1);
+      INFO("cache " << cache << ", threads " << threads);
+      CHECK(q0[0] == Approx(0.5).margin(0.03));
+      CHECK(q0[1] == Approx(0.9).margin(0.03));
+      CHECK(q1[0] == Approx(0.0).margin(0.03));
+      CHECK(q1[1] == Approx(1.0).margin(0.03));
+      CHECK(learner.greedy_action(s0) == 1);
+      CHECK(learner.greedy_action(s1) == 1);
+    }
+}
+
+TEST_CASE("the target cache gives the same updates as recomputing the target network") {
+  dqn::ReplayBuffer b(500, 5);
+  std::mt19937_64 fill(4);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  for (int i = 0; i < 500; ++i) {
+    float o[5], o2[5];
+    for (int j = 0; j < 5; ++j) o[j] = n(fill), o2[j] = n(fill);
+    b.add(o, i % 3, n(fill), o2, i % 7 == 0);
+  }
+  dqn::LearnerConfig lc;
+  lc.sizes = {5, 32, 32, 3};
+  lc.batch_size = 64;
+  lc.replay_capacity = 500;
+  dqn::LearnerConfig lc_cache = lc;
+  lc_cache.target_cache = true;
+  dqn::Learner plain(lc, 9), cached(lc_cache, 9);
+  std::mt19937_64 rng(5);
+  std::vector<std::int32_t> idx(64);
+  for (int s = 1; s <= 60; ++s) {
+    b.sample(rng, idx.data(), 64);
+    plain.update(b, idx.data());
+    cached.update(b, idx.data());
+    if (s % 20 == 0) {
+      plain.update_target(1.0);
+      cached.update_target(1.0);
+    }
+  }
+  CHECK(plain.online().flat().isApprox(cached.online().flat(), 1e-5f));
+}
+
+TEST_CASE("a network survives save and load bit for bit") {
+  std::mt19937_64 rng(11);
+  nn::Mlp net({5, 256, 256, 3});
+  nn::initialise(net, nn::Init::pytorch, rng);
+  v1::DqnCheckpoint ck;
+  ck.set_format_version(dqn::kCheckpointFormatVersion);
+  ck.set_kind("best");
+  dqn::network_to_proto(net, ck.mutable_network());
+  const fs::path dir = fresh_dir("save");
+  fs::create_directories(dir);
+  dqn::write_checkpoint(dir / "n.pb", ck);
+  const nn::Mlp back = dqn::network_from_proto(dqn::read_checkpoint(dir / "n.pb").network(), "n.pb");
+  REQUIRE(back.same_shape(net));
+  CHECK(back.flat() == net.flat());
+  nn::MlpWorkspace a(net.sizes(), 50), b(net.sizes(), 50);
+  a.input(50).setRandom();
+  b.input(50) = a.input(50);
+  CHECK(nn::Matrix(a.forward(net, 50)) == nn::Matrix(b.forward(back, 50)));
+  // Row-major on the wire: weight[o * inputs + i] = W(o, i).
+  CHECK(ck.network().layers(0).weight(1 * 5 + 3) == net.weight(0)(1, 3));
+
+  // A corrupt file is refused with its name.
+  { std::ofstream(dir / "bad.pb") << "not a checkpoint at all \x01\x02"; }
+  CHECK_THROWS_WITH(dqn::read_checkpoint(dir / "bad.pb"), Catch::Contains("bad.pb"));
+  v1::Network broken = ck.network();
+  broken.mutable_layers(1)->set_inputs(7);
+  CHECK_THROWS_WITH(dqn::network_from_proto(broken, "x.pb"), Catch::Contains("layer 1"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("the target network is copied exactly at its interval") {
+  const fs::path dir = fresh_dir("target");
+  dqn::TrainOptions opt;
+  opt.config = tiny({"dqn.total_timesteps=1700", "dqn.target_update_interval=400", "eval.every_steps=0"});
+  opt.run_dir = dir;
+  std::vector<std::int64_t> steps;
+  bool equal = true;
+  opt.on_target_update = [&](std::int64_t step, const nn::Vector& online, const nn::Vector& target) {
+    steps.push_back(step);
+    equal = equal && online == target;
+  };
+  const auto r = dqn::train(opt);
+  CHECK(r.complete);
+  CHECK(steps == std::vector<std::int64_t>{400, 800, 1200, 1600});
+  CHECK(equal);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a run interrupted and resumed equals the uninterrupted run") {
+  for (const char* threads : {"1", "2"}) {
+    INFO("threads " << threads);
+    const std::vector<std::string> o{std::string("dqn.threads=") + threads};
+    const fs::path a = fresh_dir(std::string("whole") + threads), b = fresh_dir(std::string("split") + threads);
+    dqn::TrainOptions whole;
+    whole.config = tiny(o);
+    whole.run_dir = a;
+    REQUIRE(dqn::train(whole).complete);
+
+    dqn::TrainOptions first = whole;
+    first.run_dir = b;
+    first.stop_after_steps = 1300;
+    const auto partial = dqn::train(first);
+    REQUIRE_FALSE(partial.complete);
+    CHECK_FALSE(fs::exists(b / "summary.json"));
+    dqn::TrainOptions rest;
+    rest.config = tiny(o);
+    rest.run_dir = b;
+    rest.resume = true;
+    REQUIRE(dqn::train(rest).complete);
+
+    const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb");
+    CHECK(ca.network().SerializeAsString() == cb.network().SerializeAsString());
+    CHECK(ca.target_network().SerializeAsString() == cb.target_network().SerializeAsString());
+    CHECK(ca.optimizer().SerializeAsString() == cb.optimizer().SerializeAsString());
+    CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
+    CHECK(learning_rows(a / "learning.csv") == learning_rows(b / "learning.csv"));
+    CHECK(read_text(a / "config.yaml") == read_text(b / "config.yaml"));
+    fs::remove_all(a);
+    fs::remove_all(b);
+  }
+}
+
+TEST_CASE("a finished run folder is not overwritten") {
+  const fs::path dir = fresh_dir("twice");
+  dqn::TrainOptions opt;
+  opt.config = tiny({"dqn.total_timesteps=300", "eval.every_steps=0"});
+  opt.run_dir = dir;
+  REQUIRE(dqn::train(opt).complete);
+  CHECK_THROWS_WITH(dqn::train(opt), Catch::Contains("already holds a run"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("bad configurations are refused naming the file and the key") {
+  auto error_of = [](const std::vector<std::string>& o) {
+    try {
+      tiny(o);
+    } catch (const agents::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK_THAT(error_of({"dqn.gamma=1.5"}), Catch::Contains("tiny.yaml") && Catch::Contains("dqn.gamma"));
+  CHECK_THAT(error_of({"dqn.learning_rate=-1"}), Catch::Contains("dqn.learning_rate"));
+  CHECK_THAT(error_of({"dqn.batchsize=64"}), Catch::Contains("unknown") && Catch::Contains("dqn.batchsize"));
+  CHECK_THAT(error_of({"dqn.train_freq=[1, fortnight]"}), Catch::Contains("dqn.train_freq") && Catch::Contains("fortnight"));
+  CHECK_THAT(error_of({"dqn.net_arch=[]"}), Catch::Contains("dqn.net_arch"));
+  CHECK_THAT(error_of({"dqn.gradient_steps=0"}), Catch::Contains("dqn.gradient_steps"));
+  CHECK_THAT(error_of({"dqn.tau=0"}), Catch::Contains("dqn.tau"));
+  CHECK_THAT(error_of({"dqn.init=magic"}), Catch::Contains("dqn.init") && Catch::Contains("magic"));
+  CHECK_THAT(error_of({"eval.theta0_deg=[10]"}), Catch::Contains("eval.theta0_deg"));
+  CHECK_THAT(error_of({"dqn.batch_size=big"}), Catch::Contains("dqn.batch_size") && Catch::Contains("wrong type"));
+  CHECK_THAT(error_of({"model.U=-3"}), Catch::Contains("U"));
+  CHECK_THAT(error_of({"surprise=1"}), Catch::Contains("surprise"));
+  CHECK(error_of({}) == "accepted");
+  // The paper's file reads as the paper's numbers.
+  const auto paper = dqn::read_run_config(
+      agents::load_config(fs::path(PENDULUM_SOURCE_ROOT_DIR) / "config/dqn-paper.yaml"), "dqn-paper.yaml");
+  CHECK(paper.dqn.batch_size == 1024);
+  CHECK(paper.dqn.gamma == 0.995);
+  CHECK(paper.dqn.train_freq_unit == dqn::TrainFrequencyUnit::episode);
+  CHECK(paper.dqn.gradient_steps == -1);
+  CHECK(paper.dqn.epsilon(0) == Approx(0.17787752200089602));
+  CHECK(paper.dqn.epsilon(149999) == Approx(0.17787752200089602));
+  CHECK(paper.eval.theta0_rad().front() == Approx(10 * M_PI / 180));
+  CHECK(paper.eval.theta0_rad().back() == Approx(-10 * M_PI / 180));
+}
