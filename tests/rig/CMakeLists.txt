@@ -14,3 +14,13 @@ if(TARGET pendulum_lli_rig)
   target_link_libraries(test_rig_backend PRIVATE pendulum::lli_rig Catch2::Catch2WithMain)
   catch_discover_tests(test_rig_backend TEST_PREFIX "rig.backend.")
 endif()
+
+if(TARGET pendulum_lli_rig AND TARGET pendulum-lli AND TARGET pendulum_env)
+  add_executable(test_rig_daemon test_rig_daemon.cpp)
+  target_link_libraries(test_rig_daemon PRIVATE pendulum::env Catch2::Catch2WithMain)
+  target_compile_definitions(test_rig_daemon PRIVATE
+    PENDULUM_LLI_BINARY="$<TARGET_FILE:pendulum-lli>"
+    PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}")
+  add_dependencies(test_rig_daemon pendulum-lli)
+  catch_discover_tests(test_rig_daemon TEST_PREFIX "rig.daemon.")
+endif()

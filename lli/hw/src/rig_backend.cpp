@@ -76,6 +76,18 @@ RigBackend::RigBackend(const RigConfig& config, RigHardware hardware)
   info_.track_limit = hard_limit_;
   info_.lockstep = hw_.simulated != nullptr && config_.simulated_lockstep;
   info_.arbitrary_reset = false;
+  if (config_.legacy.enabled) {
+    legacy_context_ = std::make_unique<zmq::context_t>(1);
+    try {
+      legacy_ = std::make_unique<LegacyBridge>(*legacy_context_, config_.legacy, config_.motor);
+    } catch (const zmq::error_t& e) {
+      throw std::runtime_error("rig.legacy: cannot bind tcp://" + config_.legacy.host + ":" +
+                               std::to_string(config_.legacy.state_port) + "/" +
+                               std::to_string(config_.legacy.command_port) + ": " + e.what());
+    }
+    spdlog::info("rig: legacy pendule_pi ports: state {} (PUB), commands {} (SUB)",
+                 legacy_->state_endpoint(), legacy_->command_endpoint());
+  }
 #ifdef PENDULUM_HAVE_SYSTEMD
   std::uint64_t usec = 0;
   if (!hw_.simulated && sd_watchdog_enabled(0, &usec) > 0)
@@ -206,12 +218,32 @@ Sample RigBackend::read(const Tick& tick) noexcept {
 #endif
   stats_.max_read_ns = std::max(stats_.max_read_ns, wall_.now_ns() - entered);
   const bool use_filtered = config_.filter.enabled && config_.filter.publish_filtered;
-  return {use_filtered ? filtered_ : raw_, limit_engaged_};
+  const sim::State& published = use_filtered ? filtered_ : raw_;
+  if (legacy_) {
+    try {
+      legacy_->publish(static_cast<double>(t_ns) * 1e-9, published);
+    } catch (...) {  // a full or broken socket must not stop the control loop
+    }
+  }
+  return {published, limit_engaged_};
 }
 
 void RigBackend::write(double voltage) noexcept {
   std::lock_guard lock(mutex_);
   last_write_ns_.store(hw_.clock->now_ns(), std::memory_order_relaxed);
+  if (legacy_) {
+    try {
+      const std::int64_t now = hw_.clock->now_ns();
+      const double legacy_voltage = legacy_->command_voltage(now);
+      const bool active = legacy_->client_active(now);
+      if (active) voltage = legacy_voltage;
+      legacy_in_control_ = active;
+      stats_.legacy_commands = legacy_->received();
+      stats_.legacy_malformed = legacy_->malformed();
+    } catch (...) {
+      legacy_in_control_ = false;
+    }
+  }
   if (state_.load() != BackendState::active || !std::isfinite(voltage)) voltage = 0.0;
   if ((raw_.x > soft_limit_ && voltage > 0.0) || (raw_.x < -soft_limit_ && voltage < 0.0)) {
     voltage = 0.0;

@@ -142,6 +142,19 @@ RigConfig read_rig_config(ConfigSection s) {
   if (c.encoder_priority < 0 || c.encoder_priority > 99)
     s.fail("encoder_priority", "must be in [0, 99] (0: normal scheduling)");
   {
+    auto l = s.child("legacy");
+    c.legacy.enabled = l.get<bool>("enabled", c.legacy.enabled);
+    c.legacy.host = l.get<std::string>("host", c.legacy.host);
+    for (auto [key, field] : {std::pair{"state_port", &c.legacy.state_port},
+                              {"command_port", &c.legacy.command_port}}) {
+      *field = l.get<int>(key, *field);
+      if (*field < 1 || *field > 65535) l.fail(key, "must be a TCP port in 1 .. 65535");
+    }
+    if (c.legacy.state_port == c.legacy.command_port) l.fail("command_port", "must differ from state_port");
+    c.legacy.max_idle_s = positive(l, "max_idle_s", c.legacy.max_idle_s);
+    l.finish();
+  }
+  {
     auto m = s.child("simulated");
     SimRigConfig& k = c.simulated;
     if (m.has("model")) k.model = read_model(m.child("model"));

@@ -23,6 +23,7 @@
 #include "pendulum/lli/hw/clock.hpp"
 #include "pendulum/lli/hw/homing.hpp"
 #include "pendulum/lli/hw/io.hpp"
+#include "pendulum/lli/hw/legacy_bridge.hpp"
 #include "pendulum/lli/hw/motor.hpp"
 #include "pendulum/lli/hw/quadrature.hpp"
 #include "pendulum/lli/hw/sim_rig.hpp"
@@ -73,6 +74,10 @@ struct RigConfig {
   // SCHED_FIFO priority of the edge-decoding threads (0: normal). The daemon's own thread is set
   // by the top-level `realtime:` section; the decoders should sit above it.
   int encoder_priority = 0;
+  // The original pendule_pi ASCII ports (off by default). While a legacy client has sent a valid
+  // command within legacy.max_idle_s it drives the motor, as the original's only client did; the
+  // rig's own soft/hard limits still apply, the daemon's lease and watchdog do not.
+  LegacyBridgeConfig legacy;
   SimRigConfig simulated;         // hardware: simulated
   bool simulated_lockstep = true; // the simulated rig can advance exactly one dt per request
 };
@@ -118,6 +123,7 @@ struct RigStatistics {
   std::int64_t max_read_ns = 0;                // time spent inside read()
   EncoderReading cart, pendulum;
   std::uint64_t soft_limit_zeroed = 0, faults = 0, homings = 0, resets = 0, reset_timeouts = 0;
+  std::uint64_t legacy_commands = 0, legacy_malformed = 0;
 };
 
 class RigBackend final : public Backend {
@@ -149,6 +155,7 @@ class RigBackend final : public Backend {
   // The motor watchdog's check, called by its thread every few ms (tests call it directly).
   void check_motor_watchdog(std::int64_t now_ns) noexcept;
   SimRig* simulated_rig() { return hw_.simulated; }
+  const LegacyBridge* legacy_bridge() const { return legacy_.get(); }
 
  private:
   struct Counts {
@@ -195,6 +202,10 @@ class RigBackend final : public Backend {
 
   ResetSequencer reset_;
   RigStatistics stats_;
+
+  std::unique_ptr<zmq::context_t> legacy_context_;
+  std::unique_ptr<LegacyBridge> legacy_;
+  bool legacy_in_control_ = false;
 
   // systemd's watchdog is fed from read(): it proves the control loop itself is alive.
   std::int64_t sd_watchdog_interval_ns_ = 0, sd_last_ns_ = 0;
