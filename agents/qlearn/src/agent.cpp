@@ -38,6 +38,13 @@ void Agent::write_learning_row(const TrainHooks& h, double epsilon) {
   P.block_episodes = 0;
 }
 
+void Agent::write_inference_rows(std::FILE* f, std::uint64_t train_step, const EvalResult& r) {
+  for (std::size_t i = 0; i < r.returns.size(); ++i) {
+    const auto row = fmt::format("{},{},{},{},{}\n", train_step, i, r.theta0[i], r.returns[i], r.lengths[i]);
+    std::fwrite(row.data(), 1, row.size(), f);
+  }
+}
+
 std::string Agent::eval_line(double score, bool best) const {
   return fmt::format("eval at step {} (episode {}): score {:.4f}{}", progress_.steps,
                      progress_.episode, score, best ? " (best)" : "");

@@ -158,14 +158,16 @@ int cmd_train(const TrainArgs& a) {
   fs::create_directories(run_dir);
   const bool same_dir = resuming && fs::equivalent(run_dir, resume_dir);
   if (!same_dir) {
-    for (const char* f : {"checkpoint.bin", "summary.json", "learning.csv", "inference.csv"})
+    // A folder whose start failed (say, the daemon was unreachable) holds no checkpoint: reuse it.
+    for (const char* f : {"checkpoint.bin", "summary.json"})
       if (fs::exists(run_dir / f))
         throw agents::ConfigError(fmt::format(
             "train: {} already holds a run ({} exists); continue it with --resume {} or choose another --run-dir",
             run_dir.string(), f, run_dir.string()));
-    if (resuming)
-      for (const char* f : {"learning.csv", "inference.csv", "train.log"})
-        if (fs::exists(resume_dir / f)) fs::copy_file(resume_dir / f, run_dir / f);
+    for (const char* f : {"learning.csv", "inference.csv", "train.log"}) {
+      fs::remove(run_dir / f);
+      if (resuming && fs::exists(resume_dir / f)) fs::copy_file(resume_dir / f, run_dir / f);
+    }
   }
 
   Agent agent(cfg, make_grid(cfg, source));
@@ -314,10 +316,13 @@ int cmd_eval(const EvalArgs& a) {
               json_number(r.score).c_str(), (unsigned long long)agent.progress().steps, r.returns.size(),
               thetas.c_str(), returns.c_str(), lengths.c_str());
   if (!a.out.empty()) {
-    std::string csv = "train_step,episode_index,theta0,return,length\n";
-    for (std::size_t i = 0; i < r.returns.size(); ++i)
-      csv += fmt::format("{},{},{},{},{}\n", agent.progress().steps, i, r.theta0[i], r.returns[i], r.lengths[i]);
-    agents::write_file_atomically(a.out, csv);
+    const std::string tmp = a.out + ".tmp";
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) throw std::runtime_error(tmp + ": cannot write");
+    std::fputs("train_step,episode_index,theta0,return,length\n", f);
+    Agent::write_inference_rows(f, agent.progress().steps, r);
+    if (std::fclose(f) != 0) throw std::runtime_error(tmp + ": cannot write");
+    fs::rename(tmp, a.out);
   }
   return 0;
 }

@@ -43,12 +43,22 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   if (!(seed >= 0.0) || seed != std::floor(seed) || seed > 9.0e18)
     top.fail("seed", "must be a whole number >= 0");
   c.seed = std::uint64_t(seed);
-  c.model = agents::read_parameters(top.child("model"));
-  c.task = agents::read_task(top.child("task"));
+  try {
+    c.model = agents::read_parameters(top.child("model"));
+    c.task = agents::read_task(top.child("task"));
+  } catch (const ConfigError& e) {
+    // Range errors from sim's validation do not know the file; add it.
+    const std::string m = e.what();
+    if (m.rfind(source, 0) == 0) throw;
+    throw ConfigError(source + ": " + m);
+  }
 
   {
     ConfigMap e = top.child("env");
     c.env.endpoint = e.get<std::string>("endpoint", "local");
+    const auto& ep = c.env.endpoint;
+    if (ep != "local" && ep.rfind("tcp://", 0) != 0 && ep.rfind("ipc://", 0) != 0)
+      e.fail("endpoint", "= '" + ep + "': expected local, tcp://host:port or ipc://path");
     c.env.action_noise_percent = e.get<double>("action_noise_percent", 0.0);
     if (!(c.env.action_noise_percent >= 0.0) || !std::isfinite(c.env.action_noise_percent))
       e.fail("action_noise_percent", "must be a finite number >= 0");

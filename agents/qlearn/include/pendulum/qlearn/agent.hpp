@@ -241,10 +241,7 @@ class Agent {
     P.last_eval_step = P.steps;
     P.last_score = r.score;
     P.next_eval_step = next_eval_after(P.steps);
-    if (h.inference_csv)
-      for (std::size_t i = 0; i < r.returns.size(); ++i)
-        std::fprintf(h.inference_csv, "%llu,%zu,%.17g,%.17g,%d\n", (unsigned long long)P.steps, i,
-                     r.theta0[i], r.returns[i], r.lengths[i]);
+    if (h.inference_csv) write_inference_rows(h.inference_csv, P.steps, r);
     const bool best = r.score > P.best_score;
     if (best) {
       P.best_score = r.score;
@@ -254,6 +251,11 @@ class Agent {
     if (best && h.new_best) h.new_best();
   }
   void write_learning_row(const TrainHooks& h, double epsilon);
+ public:
+  // inference.csv rows (train_step, episode_index, theta0, return, length), shortest exact decimals.
+  static void write_inference_rows(std::FILE* f, std::uint64_t train_step, const EvalResult& r);
+
+ private:
   std::string eval_line(double score, bool best) const;
   double moving_average() const;
 

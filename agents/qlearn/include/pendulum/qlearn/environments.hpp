@@ -38,7 +38,8 @@ template <sim::ModelKind Kind>
 class FastTwin {
  public:
   FastTwin(const sim::Parameters& p, const sim::TaskConfig& task)
-      : p_(p), task_(task), sim_(p), random_(0), length_(p.length()) {
+      : p_(p), task_(task), sim_(p), random_(0), length_(p.length()),
+        frictionless_(p.f_c == 0.0 && p.inv_tau == 0.0 && p.f_d == 0.0 && p.k_nu == 0.0) {
     if (p.model != Kind) throw std::invalid_argument("FastTwin: model kind mismatch");
     sim::validate(task_);
   }
@@ -56,10 +57,10 @@ class FastTwin {
 
   Step step(int action) {
     const double voltage = sim::action_sign(action) * p_.U;
-    if constexpr (Kind == sim::ModelKind::basic) {
-      basic_step(voltage);
+    if (Kind == sim::ModelKind::basic && frictionless_) {
+      frictionless_basic_step(voltage);
     } else {
-      s_ = sim_.step(s_, voltage);
+      s_ = sim_.step(s_, voltage);  // sim's own integrator: exact by construction
     }
     // One sin/cos per step: the next step's accelerations use this same angle.
     sn_ = std::sin(s_.theta);
@@ -81,12 +82,12 @@ class FastTwin {
   const sim::TaskConfig& task() const { return task_; }
 
  private:
-  // sim::Simulator::step_basic written out with the cached sin/cos; the expressions are the same,
-  // in the same order, so the results are the same to the last bit (tests/qlearn checks ==).
-  void basic_step(double voltage) {
-    const double xdot = s_.xdot;
-    const double dry = p_.f_c == 0.0 ? 0.0 : p_.f_c * dry_tanh(p_.dry_sharpness * xdot);
-    const double free_force = p_.M_cart * (-xdot * p_.inv_tau - dry);
+  // sim::Simulator::step_basic for the idealised model of Fig. 4a/b (no friction at all), written
+  // out with the cached sin/cos. The expressions are sim's, in the same order, so the results are
+  // the same to the last bit (tests/qlearn checks ==; with friction, FMA contraction of sim's
+  // longer force expression would differ, so that case calls sim itself).
+  void frictionless_basic_step(double voltage) {
+    const double free_force = p_.M_cart * (-s_.xdot * p_.inv_tau);  // = 0: sim's form, exactly
     const double driven = free_force + p_.M_cart * (-p_.f_d + p_.kU_over_tau * voltage);
     const double f = voltage != 0.0 ? driven : free_force;  // a select: the action is random
     const double sn = sn_, cs = cs_, l = length_;
@@ -102,15 +103,13 @@ class FastTwin {
     constexpr double kPi = 3.14159265358979323846;
     if (!(s_.theta > -kPi && s_.theta <= kPi)) s_.theta = sim::wrap_angle(s_.theta);
   }
-  static double dry_tanh(double u) {
-    return std::fabs(u) > 19.5 ? std::copysign(1.0, u) : std::tanh(u);
-  }
 
   sim::Parameters p_;
   sim::TaskConfig task_;
   sim::Simulator sim_;
   sim::TaskRandom random_;
   double length_;
+  bool frictionless_;
   sim::State s_{};
   double sn_ = 0.0, cs_ = 1.0;
   int steps_ = 0;
