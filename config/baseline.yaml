@@ -15,14 +15,17 @@ eval:
   every_steps: 5000
   theta0_deg: [10, -10]
   episodes: 10
-baseline:  # tuned by a random search over U = 12 and 7.1 V, 21 start angles each
-  q: [20, 5, 100, 0.1]   # LQR weights on (x, xdot, theta - pi, thetadot)
+# `baseline:` was tuned by a random search (300 settings) scored on U = 12 V (the 10 protocol
+# angles and 21 others in the same range) and U = 7.1 V.
+baseline:
+  q: [20, 1, 30, 0.1]    # LQR weights on (x, xdot, theta - pi, thetadot)
   r: 0.01                # LQR weight on V^2 [1/V^2]
-  swing_gain: 150       # V per unit sin(theta): the energy pump's cart-velocity command
+  lookahead: 3           # balance: search 3 steps of the three voltages, P as the end cost
+  swing_gain: 200        # V per unit sin(theta): the energy pump's cart-velocity command
   energy_band: 0.2       # the pump fades out within this fraction of the upright energy
-  centre_x: 320       # V/m: keeps the cart near the middle while swinging
-  centre_xdot: 0         # V/(m/s)
-  kick_energy: 0.001       # below this fraction of the upright energy, push to start swinging
+  centre_x: 320          # V/m: keeps the cart near the middle while swinging
+  centre_xdot: 4         # V/(m/s)
+  kick_energy: 0.001     # below this fraction of the upright energy, push to start swinging
   catch_angle: 0.5       # rad from upright where the LQR takes over ...
   catch_rate: 2          # ... if |thetadot| is below this [rad/s]
-  release_angle: 0.8     # rad from upright beyond which the swing-up takes over again
+  release_angle: 0.6     # rad from upright beyond which the swing-up takes over again

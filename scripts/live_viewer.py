@@ -15,6 +15,7 @@ import argparse
 import collections
 import math
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -171,6 +172,10 @@ def main(argv=None) -> int:
                 except zmq.Again:
                     break
         return n
+
+    def stop(*_):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, stop)  # a plain `kill` ends the viewer as Ctrl-C does
 
     frame = 0
     try:

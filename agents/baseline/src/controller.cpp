@@ -77,8 +77,11 @@ Lqr solve_discrete_lqr(const DiscreteModel& m, const Matrix4& Q, double R) {
 
 Controller::Controller(const sim::Parameters& p, const Settings& s)
     : s_(s), U_(p.U), omega2_(p.omega * p.omega),
-      model_(discretise(linearise_upright(p), p.dt)),
-      lqr_(solve_discrete_lqr(model_, s.q.asDiagonal().toDenseMatrix(), s.r)) {}
+      model_(discretise(linearise_upright(p), p.dt)), Q_(s.q.asDiagonal().toDenseMatrix()),
+      lqr_(solve_discrete_lqr(model_, Q_, s.r)) {
+  if (s.lookahead < 1 || s.lookahead > 8)
+    throw std::invalid_argument("baseline lookahead must be 1..8 steps");
+}
 
 int Controller::act(const sim::Observation& obs) {
   const double x = obs[0], xdot = obs[1], theta = std::atan2(obs[3], obs[2]), thetadot = obs[4];
@@ -92,15 +95,31 @@ int Controller::act(const sim::Observation& obs) {
   return swing_action(x, xdot, theta, thetadot);
 }
 
-// The LQR's continuous V = -Ke is not available: of the three voltages, take the one with the
-// lowest LQR cost-to-go after this step, e'(A e + B V)' P (A e + B V) + R V^2.
+// The LQR's continuous V = -Ke is not available: the three voltages are searched instead, over
+// `lookahead` steps of the linear model (3^lookahead sequences) with the LQR's cost-to-go P at the
+// end. With one step this is the greedy choice; a few steps see the cart's speed limit coming.
+double Controller::plan_cost(const Vector4& e, int depth) const {
+  double best = INFINITY;
+  for (int a = 0; a < sim::kActionCount; ++a) {
+    const double v = sim::action_sign(a) * U_;
+    const Vector4 next = model_.A * e + model_.B * v;
+    const double stage = s_.r * v * v;
+    const double cost = depth <= 1 ? stage + next.dot(lqr_.P * next)
+                                   : stage + next.dot(Q_ * next) + plan_cost(next, depth - 1);
+    best = std::min(best, cost);
+  }
+  return best;
+}
+
 int Controller::balance_action(const Vector4& e) const {
   int best = 1;
   double best_cost = INFINITY;
   for (int a = 0; a < sim::kActionCount; ++a) {
     const double v = sim::action_sign(a) * U_;
     const Vector4 next = model_.A * e + model_.B * v;
-    const double cost = next.dot(lqr_.P * next) + s_.r * v * v;
+    const double cost = s_.r * v * v + (s_.lookahead <= 1 ? next.dot(lqr_.P * next)
+                                                          : next.dot(Q_ * next) +
+                                                                plan_cost(next, s_.lookahead - 1));
     if (cost < best_cost) {
       best_cost = cost;
       best = a;

@@ -86,6 +86,8 @@ RunConfig read_run_config(const std::filesystem::path& file, const std::vector<s
   positive("catch_rate", s.catch_rate);
   positive("release_angle", s.release_angle);
   if (s.release_angle < s.catch_angle) b.fail("release_angle", "must be >= catch_angle");
+  s.lookahead = b.get<int>("lookahead", s.lookahead);
+  if (s.lookahead < 1 || s.lookahead > 8) b.fail("lookahead", "must be 1..8 steps");
   b.finish();
   top.finish();
   return c;

@@ -55,6 +55,7 @@ struct Settings {
   double catch_angle = 0.5;         // rad from upright: hand over to the LQR inside this
   double catch_rate = 6.0;          // rad/s: ... and below this angular rate
   double release_angle = 1.0;       // rad from upright: back to swinging beyond this
+  int lookahead = 1;                // steps searched over the three voltages when balancing
 };
 
 enum class Mode { swing_up, balance };
@@ -72,11 +73,13 @@ class Controller {
 
  private:
   int balance_action(const Vector4& e) const;
+  double plan_cost(const Vector4& e, int depth) const;
   int swing_action(double x, double xdot, double theta, double thetadot) const;
   Settings s_;
   double U_;
   double omega2_;
   DiscreteModel model_;
+  Matrix4 Q_;
   Lqr lqr_;
   Mode mode_ = Mode::swing_up;
 };

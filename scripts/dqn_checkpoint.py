@@ -1,0 +1,116 @@
+#!/usr/bin/python3
+"""Load a pendulum-dqn checkpoint (best.pb / last.pb) with Debian's python3-protobuf and numpy, and
+run its greedy policy.
+
+    scripts/dqn_checkpoint.py RUN/best.pb [--proto-dir BUILD/python]
+        prints the network's shape, training step and score
+    scripts/dqn_checkpoint.py RUN/best.pb --trajectory traj.csv
+        re-computes every action of `pendulum-dqn eval --trajectory traj.csv` from the recorded
+        states and exits 1 if one differs from the C++ policy's (ties within 1e-4 excepted)
+
+As a library: `policy = load(path)`; `policy.q(obs)` (obs = x, xdot, cos θ, sin θ, θdot),
+`policy.greedy(obs)` -> 0 (-U), 1 (0 V), 2 (+U).
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import numpy as np
+
+
+def _import_proto(proto_dir):
+    candidates = [proto_dir] if proto_dir else []
+    candidates += [os.environ.get("PENDULUM_PYTHON_PROTO", "")]
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates += [os.path.join(here, "..", "build", "python")]
+    for d in candidates:
+        if d and os.path.exists(os.path.join(d, "pendulum", "v1", "dqn_checkpoint_pb2.py")):
+            sys.path.insert(0, d)
+            break
+    from pendulum.v1 import dqn_checkpoint_pb2  # noqa: E402
+    return dqn_checkpoint_pb2
+
+
+class Policy:
+    def __init__(self, message):
+        self.message = message
+        self.layers = []
+        for layer in message.network.layers:
+            w = np.array(layer.weight, dtype=np.float32).reshape(layer.outputs, layer.inputs)
+            b = np.array(layer.bias, dtype=np.float32)
+            if layer.activation not in ("relu", "identity"):
+                raise ValueError(f"unknown activation {layer.activation!r}")
+            self.layers.append((w, b, layer.activation))
+
+    @property
+    def sizes(self):
+        return [self.layers[0][0].shape[1]] + [w.shape[0] for w, _, _ in self.layers]
+
+    def q(self, obs):
+        """Q-values for one observation (5,) or a batch (n, 5), in float32 as the C++ code."""
+        a = np.asarray(obs, dtype=np.float32)
+        for w, b, act in self.layers:
+            a = a @ w.T + b
+            if act == "relu":
+                a = np.maximum(a, np.float32(0))
+        return a
+
+    def greedy(self, obs):
+        return int(np.argmax(self.q(obs)))
+
+
+def load(path, proto_dir=None):
+    pb = _import_proto(proto_dir)
+    msg = pb.DqnCheckpoint()
+    with open(path, "rb") as f:
+        msg.ParseFromString(f.read())
+    if msg.format_version != 1:
+        raise ValueError(f"{path}: checkpoint format version {msg.format_version}, this script reads 1")
+    return Policy(msg)
+
+
+def compare_trajectory(policy, path, tie=1e-4):
+    """Every row k >= 1 of a trajectory holds the action chosen from the state of row k-1."""
+    checked = mismatched = ties = 0
+    prev = None
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            step = int(row["step"])
+            if step > 0 and prev is not None:
+                x, xdot, th, thdot = (float(prev[k]) for k in ("x", "xdot", "theta", "thetadot"))
+                obs = np.array([x, xdot, math.cos(th), math.sin(th), thdot], dtype=np.float32)
+                q = policy.q(obs)
+                mine, theirs = int(np.argmax(q)), int(row["action"])
+                checked += 1
+                if mine != theirs:
+                    if abs(q[mine] - q[theirs]) <= tie:
+                        ties += 1
+                    else:
+                        mismatched += 1
+                        print(f"episode {row['episode_index']} step {step}: python {mine} (q={q.tolist()}), "
+                              f"C++ {theirs}", file=sys.stderr)
+            prev = row
+    return checked, mismatched, ties
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("--proto-dir", help="folder holding pendulum/v1/dqn_checkpoint_pb2.py (BUILD/python)")
+    ap.add_argument("--trajectory", help="CSV from `pendulum-dqn eval --trajectory`")
+    a = ap.parse_args()
+    policy = load(a.checkpoint, a.proto_dir)
+    m = policy.message
+    print(f"{a.checkpoint}: {m.kind} checkpoint, network {'-'.join(map(str, policy.sizes))}, "
+          f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V")
+    if a.trajectory:
+        checked, bad, ties = compare_trajectory(policy, a.trajectory)
+        print(f"{a.trajectory}: {checked} actions compared, {bad} differ, {ties} ties within 1e-4")
+        if checked == 0 or bad:
+            sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
