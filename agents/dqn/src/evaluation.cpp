@@ -29,9 +29,9 @@ sim::Environment& EnvironmentSource::make(std::unique_ptr<sim::Environment>& slo
 
 // Each role has its own slot: an evaluation in mid-episode must not replace the training twin.
 sim::Environment& EnvironmentSource::training(std::int64_t episode) { return make(training_, 1, episode); }
-sim::Environment& EnvironmentSource::evaluation(std::int64_t evaluation) {
-  return make(evaluation_, 2, evaluation);
-}
+// Every evaluation draws the same noise (a fixed test set): scores of different checkpoints are
+// comparable, and `eval` of best.pb reproduces the score recorded during training.
+sim::Environment& EnvironmentSource::evaluation() { return make(evaluation_, 2, 0); }
 
 std::vector<EpisodeResult> evaluate_policy(const nn::Mlp& net, sim::Environment& env,
                                            const std::vector<double>& theta0_rad,

@@ -59,7 +59,7 @@ void copy_field(const Field& f, Vec& v, const std::string& what, const std::stri
 }
 
 std::string json_number(double v) {
-  return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string("null");
+  return std::isfinite(v) ? fmt::format("{:.10g}", v) : std::string("null");
 }
 
 std::string format_duration(double s) {
@@ -262,7 +262,7 @@ TrainResult train(const TrainOptions& opt) {
   EnvironmentSource envs(rc.env);
   const std::vector<double> theta0 = rc.eval.theta0_rad();
   auto evaluate_now = [&] {
-    const auto results = evaluate_policy(learner.online(), envs.evaluation(k.evaluations), theta0);
+    const auto results = evaluate_policy(learner.online(), envs.evaluation(), theta0);
     ++k.evaluations;
     for (size_t e = 0; e < results.size(); ++e)
       inference << fmt::format("{},{},{:.9g},{:.9g},{}\n", k.total_steps, e, results[e].theta0,

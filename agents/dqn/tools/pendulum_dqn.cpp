@@ -114,7 +114,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
     };
   }
   dqn::EnvironmentSource envs(rc.env);
-  const auto results = dqn::evaluate_policy(net, envs.evaluation(0), theta0, sink);
+  const auto results = dqn::evaluate_policy(net, envs.evaluation(), theta0, sink);
   const double score = dqn::mean_score(results);
   if (json) {
     std::string eps;

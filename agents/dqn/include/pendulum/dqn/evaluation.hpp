@@ -13,14 +13,15 @@
 namespace pendulum::dqn {
 
 // Local twins are made afresh, seeded from (seed, role, index), for every training episode and
-// every evaluation: a resumed run then draws exactly the noise an uninterrupted one would have.
+// every evaluation (always the same stream): a resumed run then draws exactly the noise an
+// uninterrupted one would have.
 // A daemon is one plant: it is connected once and used for everything.
 class EnvironmentSource {
  public:
   explicit EnvironmentSource(const env::EnvironmentSpec& spec);
   bool local() const { return spec_.endpoint == "local"; }
   sim::Environment& training(std::int64_t episode);
-  sim::Environment& evaluation(std::int64_t evaluation);
+  sim::Environment& evaluation();
 
  private:
   sim::Environment& make(std::unique_ptr<sim::Environment>& slot, std::uint64_t role, std::int64_t index);

@@ -1,0 +1,99 @@
+#!/usr/bin/python3
+"""pendulum-dqn end to end: train writes a complete run folder, eval prints the protocol's score
+and a trajectory, the Python reader's greedy actions equal the C++ ones, resume refuses a finished
+run, bench prints one JSON line, bad input fails with a clear message."""
+import argparse
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--bin", required=True)
+ap.add_argument("--source", required=True)
+ap.add_argument("--python-proto", required=True)
+ap.add_argument("--work", required=True)
+a = ap.parse_args()
+
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def run(*args, expect=0):
+    p = subprocess.run([a.bin, *args], capture_output=True, text=True, timeout=120)
+    if p.returncode != expect:
+        print(p.stdout, p.stderr, file=sys.stderr)
+    check(p.returncode == expect, f"exit {expect}: pendulum-dqn {' '.join(args)}")
+    return p
+
+
+shutil.rmtree(a.work, ignore_errors=True)
+os.makedirs(a.work)
+tiny = os.path.join(a.source, "tests", "dqn", "data", "tiny.yaml")
+rd = os.path.join(a.work, "run")
+
+run("train", "--config", tiny, "--run-dir", rd, "--set", "dqn.total_timesteps=2000")
+for f in ("config.yaml", "learning.csv", "inference.csv", "best.pb", "last.pb", "train.log", "summary.json"):
+    check(os.path.exists(os.path.join(rd, f)), f"run folder has {f}")
+summary = json.load(open(os.path.join(rd, "summary.json")))
+for k in ("best_score", "best_step", "total_steps", "wall_s", "episodes"):
+    check(k in summary, f"summary.json has {k}")
+check(summary["total_steps"] == 2000, "summary total_steps = 2000")
+with open(os.path.join(rd, "learning.csv")) as f:
+    rows = list(csv.DictReader(f))
+check(list(rows[0].keys()) == ["episode", "return", "length", "cumulative_steps", "wall_s", "epsilon"],
+      "learning.csv header")
+check(int(rows[-1]["cumulative_steps"]) == 2000, "learning.csv ends at 2000 steps")
+# tiny.yaml: 200-step episodes, so the -400 penalty is -2 once normalised.
+check(all(-3.0 <= float(r["return"]) <= 1.0 for r in rows), "learning.csv returns are normalised")
+with open(os.path.join(rd, "inference.csv")) as f:
+    inf = list(csv.DictReader(f))
+check(list(inf[0].keys()) == ["train_step", "episode_index", "theta0", "return", "length"], "inference.csv header")
+check(sorted({int(r["train_step"]) for r in inf}) == [1000, 2000], "evaluations at 1000 and 2000 steps")
+check(abs(float(inf[0]["theta0"]) - 0.17453292) < 1e-6, "first evaluation start is +10 deg in rad")
+best_from_csv = max(sum(float(r["return"]) for r in inf if r["train_step"] == s) / 2 for s in ("1000", "2000"))
+check(abs(best_from_csv - summary["best_score"]) < 1e-6, "best_score is the best mean of inference.csv")
+
+# eval: the protocol's score equals the one recorded for best.pb, and a trajectory.
+best = os.path.join(rd, "best.pb")
+traj = os.path.join(a.work, "traj.csv")
+p = run("eval", "--checkpoint", best, "--json", "--trajectory", traj)
+ev = json.loads(p.stdout)
+check(abs(ev["score"] - summary["best_score"]) < 1e-8, "eval score of best.pb equals best_score")
+with open(traj) as f:
+    header = f.readline().strip()
+check(header == "episode_index,theta0,step,t,x,xdot,theta,thetadot,action,voltage,reward", "trajectory header")
+p = run("eval", "--checkpoint", best, "--theta0-deg", "0,5,170")
+check("score" in p.stdout and p.stdout.count("\n") == 5, "eval with custom start angles prints 3 episodes")
+
+# The Python reader's greedy actions equal the C++ ones along the recorded trajectory.
+py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best,
+                     "--proto-dir", a.python_proto, "--trajectory", traj], capture_output=True, text=True)
+print(py.stdout, py.stderr)
+check(py.returncode == 0 and " 0 differ" in py.stdout, "python greedy actions match C++")
+
+# Resume of a finished run, bad config, bad checkpoint: clear errors, no crash.
+p = run("train", "--resume", rd, expect=2)
+check("already has" in p.stderr, "resuming a finished run is refused")
+p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad"), "--set", "dqn.gama=0.9", expect=2)
+check("dqn.gama" in p.stderr and "tiny.yaml" in p.stderr, "unknown key named with its file")
+p = run("eval", "--checkpoint", os.path.join(rd, "learning.csv"), expect=2)
+check("learning.csv" in p.stderr, "a non-checkpoint is refused with its name")
+p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "r2"), "--env", "bogus://x", expect=2)
+check("bogus://x" in p.stderr, "a bad --env is refused with its value")
+
+# bench: one JSON line with the promised fields.
+p = run("bench", "--seconds", "0.2", "--batch", "64")
+b = json.loads(p.stdout)
+check(b["grad_steps_per_s"]["64"] > 0 and b["greedy_actions_per_s"] > 0 and b["gemm_gflops"]["1"] > 0,
+      "bench JSON has rates")
+
+print(f"{len(failures)} failed")
+sys.exit(1 if failures else 0)
