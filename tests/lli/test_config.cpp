@@ -2,7 +2,9 @@
 // the file and the key named; command-line overrides apply.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
 #include <fstream>
+#include <unistd.h>
 
 #include "pendulum/lli/server.hpp"
 
@@ -10,7 +12,8 @@ using namespace pendulum::lli;
 
 namespace {
 Settings read(const std::string& yaml, std::vector<std::string> overrides = {}) {
-  const std::string file = "lli-test-settings.yaml";
+  const std::string file = (std::filesystem::temp_directory_path() /
+                            ("lli-test-settings-" + std::to_string(::getpid()) + ".yaml")).string();
   std::ofstream(file) << yaml;
   return read_settings(load_config_file(file, overrides), file);
 }
@@ -37,7 +40,7 @@ TEST_CASE("defaults: loopback, lockstep, twin, watchdog 2", "[config]") {
 
 TEST_CASE("unknown keys and bad values are refused, naming file and key", "[config]") {
   CHECK_THROWS_WITH(read("modee: lockstep"),
-                    Catch::Contains("lli-test-settings.yaml") && Catch::Contains("'modee'"));
+                    Catch::Contains("lli-test-settings-") && Catch::Contains("'modee'"));
   CHECK_THROWS_WITH(read("control: {endpont: x}"), Catch::Contains("'control.endpont'"));
   CHECK_THROWS_WITH(read("mode: fast"), Catch::Contains("'mode'"));
   CHECK_THROWS_WITH(read("watchdog: {ticks: 0}"), Catch::Contains("'watchdog.ticks'"));

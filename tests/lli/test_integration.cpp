@@ -24,8 +24,9 @@ const std::string kRealTime = std::string(PENDULUM_SOURCE_ROOT) + "/config/lli-s
 // A deterministic swing-up-ish policy that reads the observation, so any difference in the
 // observations would change the actions and show.
 int policy(const sim::Observation& o) {
-  const double pump = o[4] * o[2];
-  return pump > 0.0 ? 0 : 2;
+  if (o[0] > 0.1) return 0;  // keep the cart near the centre, so episodes run long
+  if (o[0] < -0.1) return 2;
+  return o[4] * o[2] > 0.0 ? 0 : 2;  // pump energy into the swing
 }
 
 }  // namespace
@@ -44,6 +45,7 @@ TEST_CASE("a lockstep episode through the daemon equals the in-process twin bit 
   CHECK(remote->plant().dt() == local->plant().dt());
   CHECK(remote->plant().amplitude() == 12.0);
 
+  int steps = 0;
   for (int episode = 0; episode < 2; ++episode) {
     sim::Observation ol, orr;
     if (episode == 0) {
@@ -67,9 +69,11 @@ TEST_CASE("a lockstep episode through the daemon equals the in-process twin bit 
       REQUIRE(tl.state == tr.state);
       REQUIRE(tl.applied_voltage == tr.applied_voltage);
       ol = tl.observation;
+      ++steps;
       if (tl.terminated || tl.truncated) break;
     }
   }
+  CHECK(steps == 800);  // both episodes ran their 400 steps: a long comparison, not a short one
   remote.reset();
   CHECK(daemon.stop() == 0);
 }
@@ -244,7 +248,8 @@ TEST_CASE("a client killed mid-episode leaves the daemon running at 0 V, and a n
 }
 
 TEST_CASE("pendulum-lli refuses a bad config naming the key, and exits with 2", "[integration][config]") {
-  const std::string file = "lli-bad-config.yaml";
+  const std::string file = (std::filesystem::temp_directory_path() /
+                            ("lli-bad-config-" + std::to_string(::getpid()) + ".yaml")).string();
   std::ofstream(file) << "mode: lockstep\nwatchdog: {tick: 3}\n";
   FILE* p = ::popen((std::string(PENDULUM_LLI_BIN) + " --config " + file + " 2>&1").c_str(), "r");
   REQUIRE(p);
@@ -253,6 +258,6 @@ TEST_CASE("pendulum-lli refuses a bad config naming the key, and exits with 2", 
   while (std::fgets(buf, sizeof buf, p)) out += buf;
   const int status = ::pclose(p);
   CHECK(WEXITSTATUS(status) == 2);
-  CHECK(out.find("lli-bad-config.yaml") != std::string::npos);
+  CHECK(out.find("lli-bad-config-") != std::string::npos);
   CHECK(out.find("'watchdog.tick'") != std::string::npos);
 }
