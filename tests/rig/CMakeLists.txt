@@ -24,3 +24,19 @@ if(TARGET pendulum_lli_rig AND TARGET pendulum-lli AND TARGET pendulum_env)
   add_dependencies(test_rig_daemon pendulum-lli)
   catch_discover_tests(test_rig_daemon TEST_PREFIX "rig.daemon.")
 endif()
+
+# The systemd unit, configured for this build's binaries, passes `systemd-analyze verify`.
+if(TARGET pendulum-lli-safe-pins AND TARGET pendulum-lli)
+  add_test(NAME rig.systemd.unit_verifies
+    COMMAND bash ${PENDULUM_SOURCE_ROOT}/scripts/systemd/verify_unit.sh
+      ${PENDULUM_SOURCE_ROOT}/scripts/systemd/pendulum-lli.service.in
+      $<TARGET_FILE_DIR:pendulum-lli> ${PENDULUM_SOURCE_ROOT}/config/lli-rig.yaml)
+  # The safe-pins helper reads the pins of the shipped configuration.
+  add_test(NAME rig.systemd.safe_pins_reads_config
+    COMMAND $<TARGET_FILE:pendulum-lli-safe-pins> --config ${PENDULUM_SOURCE_ROOT}/config/lli-rig.yaml --print)
+  set_tests_properties(rig.systemd.safe_pins_reads_config PROPERTIES
+    PASS_REGULAR_EXPRESSION "chip gpiochip0: enable 23, direction 16; PWM /sys/class/pwm/pwmchip0/pwm0")
+endif()
+# The install script, into a scratch root (no users, no systemctl).
+add_test(NAME rig.systemd.install_script
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${PENDULUM_SOURCE_ROOT})

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Installs pendulum-lli as a systemd service on the Raspberry Pi: binaries (from a build folder),
+# the `pendulum` system user in group gpio, udev rules for /dev/gpiochip* and the PWM's sysfs
+# files, the configuration in /etc/pendulum (an existing one is kept), and the enabled unit.
+#   sudo scripts/systemd/install.sh --build build            # then: sudo systemctl start pendulum-lli
+# Options: --build DIR (cmake --install it first), --prefix DIR (default /usr/local),
+#          --root DIR (install under DIR, skip users and systemctl: for checking), --no-enable.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+repo="$(cd "$here/../.." && pwd)"
+build="" prefix="/usr/local" root="" enable=1
+while (($#)); do
+  case "$1" in
+    --build) build="$2"; shift 2 ;;
+    --prefix) prefix="$2"; shift 2 ;;
+    --root) root="$2"; shift 2 ;;
+    --no-enable) enable=0; shift ;;
+    -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "install.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+live=1; [ -z "$root" ] || live=0
+if ((live)) && [ "$(id -u)" -ne 0 ]; then echo "install.sh: run as root (sudo)" >&2; exit 1; fi
+say() { echo "install.sh: $*"; }
+
+if [ -n "$build" ]; then
+  say "installing the build in $build to $root$prefix"
+  DESTDIR="$root" cmake --install "$build" --prefix "$prefix" >/dev/null
+fi
+bindir="$prefix/bin"
+if ((live)) && [ ! -x "$bindir/pendulum-lli" ]; then
+  echo "install.sh: $bindir/pendulum-lli not found: pass --build DIR (a build with libgpiod)" >&2; exit 1
+fi
+
+if ((live)); then
+  getent group gpio >/dev/null || groupadd --system gpio
+  if ! id pendulum >/dev/null 2>&1; then
+    say "creating system user pendulum"
+    useradd --system --user-group --no-create-home --shell /usr/sbin/nologin pendulum
+  fi
+  usermod -aG gpio pendulum
+fi
+
+# Raspberry Pi OS already ships rules like these; they are harmless duplicates there.
+install -d "$root/etc/udev/rules.d"
+cat > "$root/etc/udev/rules.d/60-pendulum-gpio.rules" <<'RULES'
+# pendulum-lli: group gpio may use the GPIO character devices and the hardware PWM.
+SUBSYSTEM=="gpio", KERNEL=="gpiochip*", GROUP="gpio", MODE="0660"
+SUBSYSTEM=="pwm*", PROGRAM="/bin/sh -c 'chgrp -R gpio /sys%p && chmod -R g=u /sys%p'"
+RULES
+
+install -d "$root/etc/pendulum"
+if [ -f "$root/etc/pendulum/lli-rig.yaml" ]; then
+  install -m 0644 "$repo/config/lli-rig.yaml" "$root/etc/pendulum/lli-rig.yaml.new"
+  say "kept /etc/pendulum/lli-rig.yaml; the shipped one is lli-rig.yaml.new"
+else
+  install -m 0644 "$repo/config/lli-rig.yaml" "$root/etc/pendulum/lli-rig.yaml"
+fi
+
+install -d "$root/etc/systemd/system"
+sed -e "s|@PENDULUM_BINDIR@|$bindir|g" -e "s|@PENDULUM_CONFIG@|/etc/pendulum/lli-rig.yaml|g" \
+  "$here/pendulum-lli.service.in" > "$root/etc/systemd/system/pendulum-lli.service"
+say "unit /etc/systemd/system/pendulum-lli.service"
+
+boot=""
+for f in /boot/firmware/config.txt /boot/config.txt; do [ -f "$f" ] && { boot="$f"; break; }; done
+if [ -n "$boot" ] && ! grep -Eq '^dtoverlay=pwm' "$boot"; then
+  say "WARNING: no PWM overlay in $boot; add 'dtoverlay=pwm,pin=12,func=4' and reboot"
+fi
+
+if ((live)); then
+  udevadm control --reload-rules && udevadm trigger || true
+  systemctl daemon-reload
+  if ((enable)); then systemctl enable pendulum-lli >/dev/null; say "enabled (start: systemctl start pendulum-lli)"; fi
+fi
