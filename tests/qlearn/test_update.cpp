@@ -150,3 +150,30 @@ TEST_CASE("the same seed gives the same table, another seed another", "[update]"
   for (float v : a) nonzero += v != 0.0f;
   CHECK(nonzero > 1000);  // it did learn something
 }
+
+TEST_CASE("the progress line is throttled by the injected clock", "[update]") {
+  RunConfig c = toy_config(5120, 0.9);  // 20 checks, one every 256 episodes
+  for (double tick : {0.0, 0.05, 0.3}) {
+    Agent agent(c, Grid(c.q.bins, c.q.limits));
+    ToyMdp env;
+    double now = 0.0;
+    int calls = 0;
+    std::uint64_t last_episode = 0;
+    TrainHooks h;
+    h.clock = [&] { return now += tick; };  // time advances only when read
+    h.progress = [&](const Progress& p, double eps, double avg) {
+      ++calls;
+      CHECK(p.episode > last_episode);
+      last_episode = p.episode;
+      CHECK(eps <= 1.0);
+      CHECK(avg == Approx(avg));  // a number, not NaN
+    };
+    REQUIRE(agent.train(env, env, h));
+    INFO("tick " << tick);
+    if (tick == 0.0) CHECK(calls == 0);          // a stopped clock: never
+    if (tick == 0.3) CHECK(calls >= 8);          // ~1 s between lines: about every 3rd check
+    CHECK(calls <= 20);
+    // wall_s is the clock's, not the machine's.
+    CHECK(agent.progress().wall_s == Approx(now - tick).margin(1.0));
+  }
+}

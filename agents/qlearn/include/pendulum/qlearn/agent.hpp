@@ -101,10 +101,11 @@ inline void q_update(float* q_s, const float* q_next, int a, double reward, bool
 
 // numpy.argmax: the first maximum (with Q = 0 everywhere this is action 0).
 inline int greedy_action(const float* q) {
-  int a = 0;
-  if (q[1] > q[a]) a = 1;
-  if (q[2] > q[a]) a = 2;
-  return a;
+  // Selects, not branches: which action is best is data, and a mispredicted branch costs more
+  // than the whole comparison.
+  const int a01 = q[1] > q[0] ? 1 : 0;
+  const float m01 = q[1] > q[0] ? q[1] : q[0];
+  return q[2] > m01 ? 2 : a01;
 }
 
 class Agent {
@@ -153,7 +154,8 @@ class Agent {
       std::uint64_t length = 0;
       for (;;) {
         float* q = Q + state * kActions;
-        const int a = rng.uniform() < epsilon ? rng.action() : greedy_action(q);
+        const bool explore = rng.uniform() < epsilon;
+        const int a = explore ? rng.action() : greedy_action(q);
         const Step st = env.step(a);
         const std::size_t next = grid_.state_index(st.observation);
         q_update(q, Q + next * kActions, a, st.reward, !st.terminated || s.bootstrap_terminal,

@@ -24,13 +24,18 @@ class Grid {
 
   // Exactly numpy.digitize(v, linspace(-L, L, n)): the arithmetic guess is off by at most one
   // cell next to an edge, and one comparison each way against the stored edges corrects it, so
-  // values on an edge land where numpy puts them. NaN lands in cell 0. Branch-free.
+  // values on an edge land where numpy puts them. NaN lands in cell 0.
   int cell(int d, double v) const {
     const Axis& a = axes_[d];
     double g = (v - a.first) * a.inv_step + 1.0;
     g = g > 0.0 ? g : 0.0;  // also maps NaN to 0
     g = g < a.top ? g : a.top;
     int k = int(g);
+    // Well inside a cell the guess is exact (its error is ~1e-13 cells); only next to an edge is
+    // it checked. The branch is almost never taken, so the table lookup does not wait for it.
+    const double frac = g - double(k);
+    if (frac > 1e-6 && frac < 1.0 - 1e-6) [[likely]]
+      return k;
     const double* e = a.padded.data();  // e[k] = edge k-1; e[0] and e[n+1] are NaN sentinels
     k -= int(v < e[k]);
     k += int(v >= e[k + 1]);
