@@ -15,17 +15,17 @@ eval:
   every_steps: 5000
   theta0_deg: [10, -10]
   episodes: 10
-# `baseline:` was tuned by a random search (300 settings) scored on U = 12 V (the 10 protocol
-# angles and 21 others in the same range) and U = 7.1 V.
+# `baseline:` was tuned by a random search (250 settings) scored by the mean protocol score over
+# U = 5.9, 7.1, 8.2, 9.4 and 12 V (one set of settings for every voltage).
 baseline:
-  q: [20, 1, 30, 0.1]    # LQR weights on (x, xdot, theta - pi, thetadot)
-  r: 0.01                # LQR weight on V^2 [1/V^2]
+  q: [20, 1, 100, 0.1]   # LQR weights on (x, xdot, theta - pi, thetadot)
+  r: 0.003               # LQR weight on V^2 [1/V^2]
   lookahead: 3           # balance: search 3 steps of the three voltages, P as the end cost
-  swing_gain: 200        # V per unit sin(theta): the energy pump's cart-velocity command
-  energy_band: 0.2       # the pump fades out within this fraction of the upright energy
+  swing_gain: 100        # V per unit sin(theta): the energy pump's cart-velocity command
+  energy_band: 0.1       # the pump fades out within this fraction of the upright energy
   centre_x: 320          # V/m: keeps the cart near the middle while swinging
   centre_xdot: 4         # V/(m/s)
   kick_energy: 0.001     # below this fraction of the upright energy, push to start swinging
-  catch_angle: 0.5       # rad from upright where the LQR takes over ...
+  catch_angle: 0.6       # rad from upright where the LQR takes over ...
   catch_rate: 2          # ... if |thetadot| is below this [rad/s]
-  release_angle: 0.6     # rad from upright beyond which the swing-up takes over again
+  release_angle: 0.8     # rad from upright beyond which the swing-up takes over again
