@@ -207,6 +207,31 @@ TEST_CASE("real time: one observation per dt, and the watchdog zeroes a command 
   const double period_s = double(last.timestamp_ns - first.timestamp_ns) * 1e-9 /
                           double(last.sequence - first.sequence);
   CHECK(period_s == Approx(info.dt).epsilon(0.2));
+
+  // A REQ client (empty delimiter frame) gets its real-time step answered at the tick too.
+  client.release();
+  zmq::context_t ctx;
+  zmq::socket_t req(ctx, zmq::socket_type::req);
+  req.set(zmq::sockopt::linger, 0);
+  req.set(zmq::sockopt::rcvtimeo, 5000);
+  req.connect(daemon.control);
+  v1::Envelope e, r;
+  e.set_protocol_version(1);
+  e.set_request_id(1);
+  e.mutable_reset()->mutable_from_rest();
+  req.send(zmq::buffer(e.SerializeAsString()));
+  zmq::message_t m;
+  REQUIRE(req.recv(m));
+  REQUIRE(r.ParseFromArray(m.data(), int(m.size())));
+  REQUIRE(r.has_observation());
+  e.set_request_id(2);
+  e.mutable_step()->set_action_index(0);
+  req.send(zmq::buffer(e.SerializeAsString()));
+  REQUIRE(req.recv(m));
+  REQUIRE(r.ParseFromArray(m.data(), int(m.size())));
+  REQUIRE(r.has_observation());
+  CHECK(r.request_id() == 2);
+  CHECK(r.observation().applied_voltage() == -12.0);
   CHECK(daemon.stop() == 0);
 }
 

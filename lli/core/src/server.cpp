@@ -166,6 +166,7 @@ void Server::drain_monitor() {
     } else if (id == ZMQ_EVENT_DISCONNECTED) {
       const auto it = peer_of_fd_.find(fd);
       if (it != peer_of_fd_.end()) {
+        uses_delimiter_.erase(it->second);
         daemon_.peer_disconnected(it->second);
         peer_of_fd_.erase(it);
       } else {
@@ -188,9 +189,8 @@ void Server::send_deferred() {
   auto& replies = daemon_.deferred_replies();
   for (const auto& r : replies) {
     zmq::message_t id(r.peer.data(), r.peer.size());
-    // Deferred replies are only ever to DEALER-style peers or REQ peers; REQ needs the empty
-    // delimiter, which the daemon does not know, so REQ clients should not use real-time steps.
-    send_reply(id, false, r.bytes);
+    const auto it = uses_delimiter_.find(r.peer);
+    send_reply(id, it != uses_delimiter_.end() && it->second, r.bytes);
   }
   replies.clear();
 }
@@ -233,6 +233,10 @@ void Server::serve_ready(int max_messages, std::int64_t now_ns) {
       auto it = peer_of_fd_.find(fd);
       if (it == peer_of_fd_.end()) peer_of_fd_.emplace(fd, peer);
       else if (it->second != peer) it->second = peer;
+    }
+    if (daemon_.config().mode == Mode::real_time) {
+      if (uses_delimiter_.size() > 4096) uses_delimiter_.clear();  // bounded; refilled as they speak
+      uses_delimiter_[peer] = delimiter;
     }
     const std::string_view bytes(static_cast<const char*>(payload->data()), payload->size());
     if (daemon_.handle(peer, bytes, now_ns, reply_)) send_reply(id, delimiter, reply_);

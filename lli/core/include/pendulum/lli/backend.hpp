@@ -120,6 +120,9 @@ class Backend {
   // write(): hold `voltage` (already clipped to ±max_voltage) until the next write. Ignored, and
   // 0 V held, unless state() == active.
   virtual void write(double voltage) noexcept = 0;
+  // What the plant actually got for the last write(`written`): the rig reports its own soft-limit
+  // zeroing and the driver's dead-zone saturation here. Default: what was written.
+  virtual double applied_voltage(double written) const noexcept { return written; }
 };
 
 // How the daemon creates a backend. The app calls the factory for the configured `backend:` kind

@@ -68,6 +68,7 @@ class Server {
   zmq::socket_t control_, telemetry_, monitor_;
   std::string control_endpoint_, telemetry_endpoint_;
   std::unordered_map<int, std::string> peer_of_fd_;
+  std::unordered_map<std::string, bool> uses_delimiter_;  // REQ peers need the empty frame back
   std::vector<zmq::message_t> frames_;
   std::string reply_, telemetry_buffer_;
   std::int64_t last_stats_ns_ = 0;
