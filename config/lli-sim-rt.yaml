@@ -14,7 +14,7 @@ telemetry:
   endpoint: tcp://127.0.0.1:10011   # PUB: one Observation per step / tick, to any observers
   lockstep: true                    # also publish in lockstep
 lease:
-  timeout_ms: 1000        # real time: a silent controller loses the lease after 1 s
+  timeout_ms: 1000        # default 5000; a silent controller loses the lease after 1 s
 watchdog:
   ticks: 2                # real time only: 0 V after this many ticks without a fresh command
   max_pending_steps: 16

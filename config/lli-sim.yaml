@@ -13,7 +13,7 @@ telemetry:
   endpoint: tcp://127.0.0.1:10011   # PUB: one Observation per step / tick, to any observers
   lockstep: true                    # also publish in lockstep
 lease:
-  timeout_ms: 30000       # lockstep: generous, an agent may train for seconds between episodes
+  timeout_ms: 30000       # default 5000; generous here: an agent may train for seconds between episodes
 watchdog:
   ticks: 2                # real time only: 0 V after this many ticks without a fresh command
   max_pending_steps: 16
