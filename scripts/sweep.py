@@ -27,7 +27,8 @@ def build_jobs(args):
     study = load_study(args.study)
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
     jobs = study.jobs(Path(args.out), bin_dir=Path(args.bin_dir), program=args.program,
-                      steps=args.steps, extra_set=args.set, env=args.env, seeds=seeds)
+                      steps=args.steps, extra_set=args.set, env=args.env, seeds=seeds,
+                      config=Path(args.config) if args.config else None)
     if args.values:
         wanted = set(args.values.split(","))
         jobs = [j for j in jobs if j.value.label in wanted or j.value.slug in wanted]
@@ -45,6 +46,8 @@ def main(argv=None) -> int:
                     help="output root, relative to the repository root (default runs/studies)")
     ap.add_argument("--bin-dir", default="build/bin", help="where the agent programs are")
     ap.add_argument("--program", help="run this program instead of the study's agent")
+    ap.add_argument("--config", help="agent config for every job instead of the study's, e.g. "
+                                     "config/dqn-fast.yaml (relative to the repository root)")
     ap.add_argument("--steps", type=int, help="step budget per job (overrides the study's)")
     ap.add_argument("--seeds", help="comma-separated seeds (overrides the study's)")
     ap.add_argument("--values", help="comma-separated subset of the study's values")

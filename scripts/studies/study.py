@@ -97,7 +97,8 @@ class Study:
 
     def jobs(self, out_root: Path, bin_dir: Path | None = None, program: str | None = None,
              steps: int | None = None, extra_set: list | None = None,
-             env: str | None = None, seeds: list | None = None) -> list[Job]:
+             env: str | None = None, seeds: list | None = None,
+             config: Path | None = None) -> list[Job]:
         """Every (value, seed) job, values outermost, in the file's order."""
         prog = program or self.program
         if bin_dir is not None and os.sep not in prog:
@@ -113,8 +114,9 @@ class Study:
                 run_dir = base / v.slug / ("" if seed is None else f"seed{seed}")
                 run_dir = Path(os.path.normpath(run_dir))
                 log = base / "logs" / (v.slug + ("" if seed is None else f"_seed{seed}") + ".log")
-                config = v.config or self.config
-                argv = [prog, self.subcommand, "--config", str(config), "--run-dir", str(run_dir)]
+                # --config replaces the study's config, not a value's own (Fig. 4's grids).
+                cfg = v.config or config or self.config
+                argv = [prog, self.subcommand, "--config", str(cfg), "--run-dir", str(run_dir)]
                 sets = []
                 if seed is not None:
                     sets.append(("seed", str(seed)))

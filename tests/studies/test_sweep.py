@@ -78,10 +78,11 @@ class Expansion(StudyCase):
     def test_overrides_from_the_command_line(self):
         study = load_study(self.study_file())
         jobs = study.jobs(self.out, program=FAKE, steps=500, seeds=[7], env="tcp://127.0.0.1:5555",
-                          extra_set=["task.x_max=0.3"])
+                          extra_set=["task.x_max=0.3"], config=Path("config/studies/voltage.yaml"))
         self.assertEqual([j.name for j in jobs], ["U=2.4/seed7", "U=12/seed7"])
         argv = jobs[0].argv
         self.assertEqual(argv[0], FAKE)
+        self.assertEqual(argv[3], "config/studies/voltage.yaml")
         self.assertIn("dqn.total_timesteps=500", argv)
         self.assertIn("task.x_max=0.3", argv)
         self.assertEqual(argv[-2:], ("--env", "tcp://127.0.0.1:5555"))
