@@ -141,6 +141,7 @@ class RigBackend final : public Backend {
   ResetProgress reset_tick(const Sample& latest, double& voltage) noexcept override;
   Sample read(const Tick& tick) noexcept override;
   void write(double voltage) noexcept override;
+  double applied_voltage(double /*written*/) const noexcept override { return applied_; }
 
   // Blocking homing on the hardware clock; activate() and clear_fault() call it.
   Status home();
