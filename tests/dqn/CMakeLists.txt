@@ -28,3 +28,12 @@ add_test(NAME "dqn: cli train/eval/bench and the Python checkpoint reader"
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
     --bin $<TARGET_FILE:pendulum-dqn> --source ${PENDULUM_SOURCE_ROOT}
     --python-proto ${PENDULUM_PYTHON_PROTO_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties("dqn: cli train/eval/bench and the Python checkpoint reader" PROPERTIES TIMEOUT 120)
+
+# A short training through the daemon (pendulum-lli serving its simulated twin in lockstep).
+if(TARGET pendulum-lli)
+  add_test(NAME "dqn: short train through the daemon equals the local twin"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemon_test.sh $<TARGET_FILE:pendulum-dqn>
+                   $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-daemon)
+  set_tests_properties("dqn: short train through the daemon equals the local twin" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
+endif()

@@ -79,6 +79,13 @@ py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_
 print(py.stdout, py.stderr)
 check(py.returncode == 0 and " 0 differ" in py.stdout, "python greedy actions match C++")
 
+# The plot script draws the run over the authors' curves.
+png = os.path.join(a.work, "curves.png")
+pl = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "plot_dqn.py"), rd, "--out", png],
+                    capture_output=True, text=True)
+print(pl.stdout, pl.stderr)
+check(pl.returncode == 0 and os.path.getsize(png) > 10000, "plot_dqn.py writes a PNG")
+
 # Resume of a finished run, bad config, bad checkpoint: clear errors, no crash.
 p = run("train", "--resume", rd, expect=2)
 check("already has" in p.stderr, "resuming a finished run is refused")

@@ -259,28 +259,30 @@ TrainResult train(const TrainOptions& opt) {
   };
 
   // ---- The evaluation protocol (paper.md §3) on the online network.
+  bool reached = false;  // eval.stop_at_target and the target score was reached
   EnvironmentSource envs(rc.env);
   const std::vector<double> theta0 = rc.eval.theta0_rad();
-  auto evaluate_now = [&] {
+  auto evaluate_now = [&](std::int64_t due_step) {
     const auto results = evaluate_policy(learner.online(), envs.evaluation(), theta0);
     ++k.evaluations;
     for (size_t e = 0; e < results.size(); ++e)
-      inference << fmt::format("{},{},{:.9g},{:.9g},{}\n", k.total_steps, e, results[e].theta0,
+      inference << fmt::format("{},{},{:.9g},{:.9g},{}\n", due_step, e, results[e].theta0,
                                results[e].normalised_return, results[e].length);
     k.last_score = mean_score(results);
     if (k.last_score > k.best_score) {
       k.best_score = k.last_score;
-      k.best_step = k.total_steps;
+      k.best_step = due_step;
       v1::DqnCheckpoint ck = network_checkpoint("best");
       ck.set_score(k.best_score);
       write_checkpoint(best_pb, ck);
     }
     if (k.first_target_step < 0 && k.last_score >= rc.eval.target_score) {
-      k.first_target_step = k.total_steps;
+      k.first_target_step = due_step;
       k.first_target_wall_s = wall();
     }
-    log(wall(), "step {}: score {:.4f} (best {:.4f} at {})", k.total_steps, k.last_score, k.best_score,
+    log(wall(), "step {}: score {:.4f} (best {:.4f} at {})", due_step, k.last_score, k.best_score,
         k.best_step);
+    reached = rc.eval.stop_at_target && k.first_target_step >= 0;
   };
 
   // ---- Gradient steps: uniform batches from the buffer.
@@ -315,7 +317,8 @@ TrainResult train(const TrainOptions& opt) {
   // ---- The DQN loop (SB3 1.2 DQN.learn as the paper ran it; paper.md §4).
   float obs[sim::kObservationSize], next_obs[sim::kObservationSize];
   std::int64_t last_checkpoint = k.total_steps;
-  bool stopped = false, reached = false;
+  bool stopped = false;
+  std::int64_t pending_evaluation = -1;  // a daemon is one plant: evaluate at the episode's end
   while (k.total_steps < c.total_timesteps) {
     sim::Environment& env = envs.training(k.episodes);
     to_float(env.reset(), obs);
@@ -348,8 +351,10 @@ TrainResult train(const TrainOptions& opt) {
           k.total_steps > c.learning_starts)
         train_for(gradient_steps_now());
       if (rc.eval.every_steps > 0 && k.total_steps % rc.eval.every_steps == 0) {
-        evaluate_now();
-        reached = rc.eval.stop_at_target && k.first_target_step >= 0;
+        if (envs.local())
+          evaluate_now(k.total_steps);
+        else
+          pending_evaluation = k.total_steps;
       }
       std::copy(next_obs, next_obs + obs_size, obs);
       if (tr.terminated || tr.truncated || k.total_steps >= c.total_timesteps || reached) break;
@@ -360,6 +365,11 @@ TrainResult train(const TrainOptions& opt) {
     last_episode_score = episode_return / episode_steps;
     learning << fmt::format("{},{:.9g},{},{},{:.3f},{:.6g}\n", k.episodes - 1, last_episode_score,
                             episode_length, k.total_steps, wall(), epsilon);
+    // Same network as at the due step when training happens once per episode (the paper's).
+    if (pending_evaluation >= 0) {
+      evaluate_now(pending_evaluation);
+      pending_evaluation = -1;
+    }
     if (c.train_freq_unit == TrainFrequencyUnit::episode && k.episodes % c.train_freq == 0 &&
         k.total_steps > c.learning_starts)
       train_for(gradient_steps_now());
