@@ -108,13 +108,13 @@ def panels(e: dict, title: str, path: Path, dpi: int = 80) -> None:
 
 
 def animate(e: dict, title: str, path: Path, stride: int = 2, max_seconds: float | None = None,
-            dpi: int = 60) -> int:
+            dpi: int = 70) -> int:
     """A GIF in real time (dt * stride per frame). Returns the number of frames."""
     n = len(e["t"])
     if max_seconds is not None:
         n = sum(1 for t in e["t"] if t <= max_seconds) or 1
     frames = list(range(0, n, stride))
-    fig, ax = plt.subplots(figsize=(5, 2.6))
+    fig, ax = plt.subplots(figsize=(4.2, 4.0))
     ax.set_title(title, fontsize=9)
     art = CartPoleArtist(ax)
     fig.tight_layout()
