@@ -40,3 +40,8 @@ if(GPIOD_FOUND)
   target_link_libraries(pendulum-lli-safe-pins PRIVATE pendulum::lli_rig yaml-cpp)
   install(TARGETS pendulum-lli-safe-pins RUNTIME DESTINATION bin)
 endif()
+
+if(PENDULUM_BUILD_BENCHMARKS AND TARGET pendulum_lli_rig)
+  add_executable(bench_rig bench/bench_rig.cpp)
+  target_link_libraries(bench_rig PRIVATE pendulum::lli_rig benchmark::benchmark)
+endif()
