@@ -47,12 +47,13 @@ class LocalRunner:
         _prepare(job, self.root)
         t0 = time.monotonic()
         with open(self.root / job.log, "wb") as log:
-            def lower_priority():
-                os.setpgrp()  # our own group: a Ctrl-C reaches the runner, which stops us cleanly
-                if self.nice:
-                    os.nice(self.nice)
-            p = subprocess.Popen(list(job.argv), cwd=self.root, stdout=log, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, preexec_fn=lower_priority)
+            argv = list(job.argv)
+            if self.nice:
+                argv = ["nice", "-n", str(self.nice)] + argv
+            # A session of its own: a Ctrl-C reaches only the runner, which then stops the jobs
+            # with SIGTERM (so an agent can close its environment and leave the motor at 0 V).
+            p = subprocess.Popen(argv, cwd=self.root, stdout=log, stderr=subprocess.STDOUT,
+                                 stdin=subprocess.DEVNULL, start_new_session=True)
             with self._lock:
                 self._children[p.pid] = p
             rc = p.wait()

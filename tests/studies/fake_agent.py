@@ -4,12 +4,16 @@ contract, no learning. best_score = 0.05 * model.U + 0.001 * seed, so each job's
 
   fake_agent.py train --config F --run-dir D [--set k=v ...] [--env E]
 --set fake.fail=true exits 3 after writing a partial folder (no summary.json).
-Every invocation appends "<run-dir>" to $FAKE_AGENT_LOG when that is set.
+--set fake.sleep=S waits S seconds before finishing; SIGTERM then ends it (exit 143).
+Every invocation appends "<run-dir>" to $FAKE_AGENT_LOG when that is set (and "SIGTERM <run-dir>"
+when it is stopped).
 """
 import argparse
 import json
 import os
+import signal
 import sys
+import time
 from pathlib import Path
 
 ap = argparse.ArgumentParser()
@@ -43,6 +47,13 @@ with open(run / "inference.csv", "w") as f:
         for i in range(10):
             theta0 = 0.17453292519943295 * (1 - 2 * i / 9)
             f.write(f"{5000 * k},{i},{theta0},{score * k / (steps // 5000) - 0.001 * i},800\n")
+if "fake.sleep" in sets:
+    def on_term(*_):
+        with open(os.environ["FAKE_AGENT_LOG"], "a") as f:
+            f.write(f"SIGTERM:{a.run_dir}\n")
+        sys.exit(143)
+    signal.signal(signal.SIGTERM, on_term)
+    time.sleep(float(sets["fake.sleep"]))
 if sets.get("fake.fail") == "true":
     sys.exit(3)
 (run / "summary.json").write_text(json.dumps({

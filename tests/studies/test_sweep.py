@@ -4,10 +4,12 @@ Runs against tests/studies/fake_agent.py, which follows the agents' CLI and run-
 """
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
 import textwrap
+import time
 import unittest
 from pathlib import Path
 
@@ -180,6 +182,26 @@ class LocalRunAndResume(StudyCase):
         self.assertIn("FAILED U=12/seed0", r.stdout)
         self.assertIn("0/2 run folders complete", r.stdout)
         self.assertTrue((self.out / "toy" / "logs" / "U=12_seed0.log").is_file())
+
+    def test_ctrl_c_stops_the_running_jobs_with_sigterm_and_a_rerun_resumes(self):
+        study = self.study_file(TOY.replace("seeds: [0, 1]", "seeds: [0]"))
+        env = dict(os.environ, FAKE_AGENT_LOG=str(self.log))
+        runner = subprocess.Popen([PY, SWEEP, "run", str(study), "--out", str(self.out), "--program",
+                                   FAKE, "-j", "2", "--set", "fake.sleep=30"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        deadline = time.monotonic() + 15
+        while len(self.invocations()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertEqual(len(self.invocations()), 2, "the two jobs did not start")
+        time.sleep(0.3)  # let the fake agents install their SIGTERM handlers
+        runner.send_signal(signal.SIGINT)
+        out, _ = runner.communicate(timeout=15)
+        self.assertEqual(runner.returncode, 130, out)
+        self.assertEqual(sorted(x for x in self.invocations() if x.startswith("SIGTERM:")),
+                         sorted(f"SIGTERM:{self.out / 'toy' / v / 'seed0'}" for v in ["U=12", "U=2.4"]))
+        self.assertEqual(list(self.out.glob("toy/*/seed0/summary.json")), [])
+        self.sweep("run", str(study), "--out", str(self.out), "--program", FAKE)
+        self.assertEqual(len(list(self.out.glob("toy/*/seed0/summary.json"))), 2)
 
     def test_merge_reads_whatever_folders_exist(self):
         study = self.study_file()
