@@ -27,10 +27,23 @@ def main(argv=None) -> int:
     ap.add_argument("--docs", default="docs/results/studies", help="where to write the summary")
     ap.add_argument("--paper-dir", default=str(ROOT / "data" / "paper"))
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--compare", metavar="STUDY",
+                    help="add a column with another study's best scores for the same values "
+                         "(e.g. config/studies/baseline_voltage.yaml beside the DQN's)")
     ap.add_argument("--command", default="", help="the command that produced the runs, for the README")
     args = ap.parse_args(argv)
     paper = PaperData(Path(args.paper_dir))
     status = 0
+    compare = None
+    if args.compare:
+        try:
+            other = load_study(args.compare)
+        except StudyError as e:
+            print(f"summarize_study: {e}", file=sys.stderr)
+            return 2
+        other_rows = summarise(other, collect(other.jobs(Path(args.out))), paper)
+        compare = (other.agent if other.agent != "dqn" else other.name,
+                   {r.label: r.best for r in other_rows})
     for f in args.study:
         try:
             study = load_study(f)
@@ -41,7 +54,7 @@ def main(argv=None) -> int:
         jobs = study.jobs(Path(args.out))
         results = collect(jobs)
         rows = summarise(study, results, paper)
-        table = markdown_table(study, rows)
+        table = markdown_table(study, rows, compare)
         docs = (ROOT / args.docs / study.name) if not Path(args.docs).is_absolute() \
             else Path(args.docs) / study.name
         docs.mkdir(parents=True, exist_ok=True)

@@ -204,14 +204,17 @@ def _f(x, digits=2, signed=False):
     return f"{x:+.{digits}f}" if signed else f"{x:.{digits}f}"
 
 
-def markdown_table(study: Study, rows: list[Row]) -> str:
+def markdown_table(study: Study, rows: list[Row], compare: tuple | None = None) -> str:
+    """compare = (column title, {label: score}) adds one column, e.g. the baseline's scores."""
+    extra_h, extra_s = (f" {compare[0]} |", "---|") if compare else ("", "")
     head = (f"| {study.label} | our best | mean ± sd over seeds | runs | paper | ours − paper "
-            f"| wall per run [s] |\n|---|---|---|---|---|---|---|\n")
+            f"| wall per run [s] |{extra_h}\n|---|---|---|---|---|---|---|{extra_s}\n")
     body = ""
     for r in rows:
         ms = "—" if r.mean is None else f"{r.mean:.2f} ± {r.spread:.2f}"
         runs = f"{r.complete}/{r.seeds}"
         wall = "—" if r.wall_s is None else (f"{r.wall_s:.0f}" if r.wall_s >= 10 else f"{r.wall_s:.2g}")
+        extra = f" {_f(compare[1].get(r.label))} |" if compare else ""
         body += (f"| {r.label} | {_f(r.best)} | {ms} | {runs} | {_f(r.paper)} "
-                 f"| {_f(r.difference, signed=True)} | {wall} |\n")
+                 f"| {_f(r.difference, signed=True)} | {wall} |{extra}\n")
     return head + body

@@ -73,6 +73,14 @@ class Summary(unittest.TestCase):
             self.assertEqual(data[:8], b"\x89PNG\r\n\x1a\n", png)
             self.assertGreater(len(data), 5000, png)
             self.assertIn(f"]({png})", md)
+        # --compare puts another study's best scores in one more column (here: itself).
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "summarize_study.py"), str(study),
+                            "--out", str(out), "--docs", str(docs), "--no-figures",
+                            "--compare", str(study)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        md = (docs / "two" / "README.md").read_text()
+        self.assertIn("| wall per run [s] | two |", md)
+        self.assertIn("| 12 | 0.95 | 0.95 ± 0.00 | 1/1 | 0.94 | +0.01 | 42 | 0.95 |", md)
 
     def test_the_papers_best_scores(self):
         p = PaperData()
