@@ -38,6 +38,14 @@ def build_jobs(args):
     return study, jobs
 
 
+def _show(p: Path) -> str:
+    """A path as the job lines use it: relative to the repository root when inside it."""
+    try:
+        return str(Path(p).relative_to(ROOT))
+    except ValueError:
+        return str(p)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("command", choices=["plan", "run", "export", "merge"])
@@ -87,12 +95,12 @@ def main(argv=None) -> int:
         write_parallel_jobs(jobs, jobs_file)
         write_slurm_script(jobs, slurm, study.name, time_limit=args.slurm_time,
                            cpus_per_task=args.slurm_cpus)
-        rel = os.path.relpath(jobs_file, ROOT)
         print(f"{len(jobs)} jobs written:\n"
               f"  GNU parallel: cd {ROOT} && parallel --jobs {args.jobs} --joblog "
-              f"{os.path.relpath(base, ROOT)}/joblog < {rel}\n"
-              f"    (several machines with the repository at the same path: add "
-              f"--sshlogin host1,host2 --workdir {ROOT})\n"
+              f"{_show(base / 'joblog')} < {_show(jobs_file)}\n"
+              f"    (several machines with the repository at the same path and a shared file "
+              f"system: add --sshlogin host1,host2 --workdir {ROOT};\n"
+              f"     without one, copy the run folders back and merge)\n"
               f"  Slurm:        sbatch {slurm}\n"
               f"  afterwards:   {sys.argv[0]} merge {args.study} --out {args.out}")
         return 0
