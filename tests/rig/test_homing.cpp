@@ -9,13 +9,16 @@ using namespace pendulum::lli::hw;
 using pendulum::lli::BackendState;
 
 TEST_CASE("homing on the simulated rig finds both ends and centres within one count", "[homing]") {
-  for (double start_x : {0.1, -0.3, 0.41 /* on the right switch */}) {
+  for (double start_x : {0.1, -0.3, 0.43 /* on the right switch */, -0.425 /* on the left */}) {
     RigConfig c = rigtest::quick_config();
     c.simulated.start = {start_x, 0.0, 0.0, 0.0};
     auto rig = rigtest::make(c);
+    SimRig& sim = *rig->simulated_rig();
+    // The last two start on a switch: homing must leave it first.
+    CHECK((sim.left_switch().read() || sim.right_switch().read()) ==
+          (std::fabs(start_x) >= c.simulated.switch_position));
     REQUIRE(rig->activate().ok());
     CHECK(rig->state() == BackendState::active);
-    SimRig& sim = *rig->simulated_rig();
     const double mpc = c.encoders.metres_per_count;
     const HomingResult& h = rig->homing_result();
     // The switches are at +-switch_position physically; the counts found must span exactly that.
