@@ -230,7 +230,7 @@ double Daemon::limit_command(double voltage, Flags& flags) const {
 // ---- requests ----
 
 bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t now_ns,
-                    std::string& reply) {
+                    std::string& reply, Access access) {
   ++stats_.requests;
   expire_lease(now_ns);
   if (bytes.size() > config_.max_request_bytes) {
@@ -276,6 +276,14 @@ bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t 
   p.has_request_id = true;
   p.last_request_id = id;
   if (has_holder_ && holder_ == peer) lease_last_ns_ = now_ns;
+
+  if (access == Access::observe &&
+      (req->body_case() == v1::Envelope::kReset || req->body_case() == v1::Envelope::kStep)) {
+    ++stats_.permission_denied;
+    return error_reply(id, v1::ERROR_CODE_PERMISSION_DENIED,
+                       "this client's key is observe-only: it may not take the controller lease",
+                       reply);
+  }
 
   switch (req->body_case()) {
     case v1::Envelope::kHello:
@@ -460,6 +468,8 @@ bool Daemon::on_step(std::string_view peer, std::uint64_t id, const v1::StepRequ
     if (pending_steps_.size() >= config_.max_pending_replies)
       return error_reply(id, v1::ERROR_CODE_OVERLOADED,
                          "too many steps waiting for the next tick", reply);
+    // Latest command wins: one that no tick applied yet is replaced, and counted.
+    if (command_valid_ && command_sequence_ == sequence_) ++stats_.commands_superseded;
     command_valid_ = true;
     command_voltage_ = voltage;
     command_clipped_ = clipped;
@@ -508,6 +518,8 @@ bool Daemon::on_stats(std::uint64_t id, std::string& reply) {
   st->set_leases_granted(stats_.leases_granted);
   st->set_leases_lost(stats_.leases_lost);
   st->set_max_tick_latency_ns(std::uint64_t(std::max<std::int64_t>(0, stats_.max_tick_latency_ns)));
+  st->set_commands_superseded(stats_.commands_superseded);
+  st->set_permission_denied(stats_.permission_denied);
   env.SerializeToString(&reply);
   return true;
 }
@@ -567,8 +579,13 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
 }
 
 std::string handle_request_bytes(Daemon& daemon, std::string_view request) {
+  return handle_request_bytes(daemon, "fuzz", request, 0, Access::control);
+}
+
+std::string handle_request_bytes(Daemon& daemon, std::string_view peer, std::string_view request,
+                                 std::int64_t now_ns, Access access) {
   std::string reply;
-  daemon.handle("fuzz", request, 0, reply);
+  daemon.handle(peer, request, now_ns, reply, access);
   daemon.deferred_replies().clear();
   return reply;
 }

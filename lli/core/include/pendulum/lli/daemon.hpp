@@ -20,6 +20,10 @@ namespace pendulum::lli {
 enum class Mode { lockstep, real_time };
 const char* to_string(Mode m);
 
+// What a client's key allows (CURVE, see server.hpp): observers may read everything but never
+// take the lease, so a leaked observer key cannot move the cart.
+enum class Access { control, observe };
+
 struct DaemonConfig {
   Mode mode = Mode::lockstep;
   std::size_t max_request_bytes = 4096;   // larger requests get ERROR_CODE_OVERSIZED
@@ -49,6 +53,8 @@ struct DaemonStats {
   std::uint64_t out_of_order = 0, ticks = 0, overruns = 0, watchdog_fired = 0;
   std::uint64_t leases_granted = 0, leases_lost = 0;
   std::int64_t max_tick_latency_ns = 0;
+  std::uint64_t commands_superseded = 0;  // real time: a newer command arrived before any tick
+  std::uint64_t permission_denied = 0;    // reset/step from an observe-only client
 };
 
 // A reply that waited for a tick (real-time steps, multi-period resets): to `peer`.
@@ -70,7 +76,7 @@ class Daemon {
   // serialized reply Envelope in `reply`, or false when the answer comes with a later tick
   // (see deferred_replies()). Never throws on bad input: every problem is an Error reply.
   bool handle(std::string_view peer, std::string_view request, std::int64_t now_ns,
-              std::string& reply);
+              std::string& reply, Access access = Access::control);
   // The reply to a request the transport could not even frame (e.g. several frames).
   void reject_malformed(std::string_view why, std::string& reply);
 
@@ -165,6 +171,9 @@ class Daemon {
 
 // The fuzzing entry point: one request from a fixed peer at a fixed time, reply bytes out.
 std::string handle_request_bytes(Daemon& daemon, std::string_view request);
+// The same for any peer, time and access (the fuzz harness drives several clients and ticks).
+std::string handle_request_bytes(Daemon& daemon, std::string_view peer, std::string_view request,
+                                 std::int64_t now_ns, Access access);
 
 
 }  // namespace pendulum::lli
