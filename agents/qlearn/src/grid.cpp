@@ -28,6 +28,7 @@ Grid::Grid(const std::array<int, kDims>& edges, const std::array<double, kDims>&
     for (int i = 0; i < n; ++i) a.edges[std::size_t(i)] = -L + double(i) * step;
     if (n > 1) a.edges.back() = L;
     a.inv_step = n > 1 ? 1.0 / step : 0.0;
+    a.offset = 1.0 - a.first * a.inv_step;
     a.top = double(n);
     a.padded.assign(std::size_t(n) + 2, std::numeric_limits<double>::quiet_NaN());
     std::copy(a.edges.begin(), a.edges.end(), a.padded.begin() + 1);

@@ -40,6 +40,10 @@ class FastTwin {
   FastTwin(const sim::Parameters& p, const sim::TaskConfig& task)
       : p_(p), task_(task), sim_(p), random_(0), length_(p.length()),
         frictionless_(p.f_c == 0.0 && p.inv_tau == 0.0 && p.f_d == 0.0 && p.k_nu == 0.0) {
+    for (int a = 0; a < sim::kActionCount; ++a) {
+      const double v = sim::action_sign(a) * p.U;
+      force_by_action_[a] = v != 0.0 ? p.M_cart * (-p.f_d + p.kU_over_tau * v) : 0.0;
+    }
     if (p.model != Kind) throw std::invalid_argument("FastTwin: model kind mismatch");
     sim::validate(task_);
   }
@@ -56,11 +60,10 @@ class FastTwin {
   }
 
   Step step(int action) {
-    const double voltage = sim::action_sign(action) * p_.U;
     if (Kind == sim::ModelKind::basic && frictionless_) {
-      frictionless_basic_step(voltage);
+      frictionless_basic_step(action);
     } else {
-      s_ = sim_.step(s_, voltage);  // sim's own integrator: exact by construction
+      s_ = sim_.step(s_, sim::action_sign(action) * p_.U);  // sim's own integrator: exact by construction
     }
     // One sin/cos per step: the next step's accelerations use this same angle.
     sn_ = std::sin(s_.theta);
@@ -86,10 +89,10 @@ class FastTwin {
   // out with the cached sin/cos. The expressions are sim's, in the same order, so the results are
   // the same to the last bit (tests/qlearn checks ==; with friction, FMA contraction of sim's
   // longer force expression would differ, so that case calls sim itself).
-  void frictionless_basic_step(double voltage) {
-    const double free_force = p_.M_cart * (-s_.xdot * p_.inv_tau);  // = 0: sim's form, exactly
-    const double driven = free_force + p_.M_cart * (-p_.f_d + p_.kU_over_tau * voltage);
-    const double f = voltage != 0.0 ? driven : free_force;  // a select: the action is random
+  void frictionless_basic_step(int action) {
+    // Without friction the force depends on the action only: sim's M (kU/tau U a), computed once.
+    // (Only the sign of a zero force can differ from sim, and no result depends on it.)
+    const double f = force_by_action_[action];
     const double sn = sn_, cs = cs_, l = length_;
     const double xddot =
         (f + p_.m_pole * l * s_.thetadot * s_.thetadot * sn + p_.m_pole * p_.g * sn * cs) /
@@ -110,6 +113,7 @@ class FastTwin {
   sim::TaskRandom random_;
   double length_;
   bool frictionless_;
+  double force_by_action_[sim::kActionCount]{};
   sim::State s_{};
   double sn_ = 0.0, cs_ = 1.0;
   int steps_ = 0;

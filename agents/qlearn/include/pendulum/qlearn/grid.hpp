@@ -27,7 +27,7 @@ class Grid {
   // values on an edge land where numpy puts them. NaN lands in cell 0.
   int cell(int d, double v) const {
     const Axis& a = axes_[d];
-    double g = (v - a.first) * a.inv_step + 1.0;
+    double g = v * a.inv_step + a.offset;  // the guess: (v - first) / step + 1, to ~1e-15
     g = g > 0.0 ? g : 0.0;  // also maps NaN to 0
     g = g < a.top ? g : a.top;
     int k = int(g);
@@ -58,7 +58,7 @@ class Grid {
  private:
   struct Axis {
     int n = 0;
-    double first = 0.0, inv_step = 0.0, top = 0.0;
+    double first = 0.0, inv_step = 0.0, offset = 0.0, top = 0.0;
     std::size_t stride = 0;
     std::vector<double> edges, padded;
   };
