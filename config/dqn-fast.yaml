@@ -1,7 +1,8 @@
-# pendulum-dqn, quick preset: the paper's task, network and exploration, but small batches and
-# frequent updates ("every k steps, g gradient steps") instead of 1024-sample batches once per
-# episode: about 1/8 of the paper's arithmetic per environment step. Measured in
-# agents/dqn/README.md. Same overrides as dqn-paper.yaml (--set seed=3, --set model.U=7.1, ...).
+# pendulum-dqn, quick preset: the paper's task, γ and exploration, but a 128x128 network, one
+# 256-sample gradient step after every environment step (instead of 1024-sample batches once per
+# episode), a 3x higher learning rate and a target copy every 500 steps: about 1/16 of the
+# paper's arithmetic per environment step, and the swing-up after 15-25k steps instead of 20-65k.
+# Measured in agents/dqn/README.md. Same overrides as dqn-paper.yaml (--set seed=3, ...).
 seed: 1
 model:
   kind: full
@@ -22,12 +23,12 @@ eval:
   target_score: 0.90
   stop_at_target: false
 dqn:
-  net_arch: [256, 256]
+  net_arch: [128, 128]
   init: pytorch
   learning_rate: 1.0e-3
   gamma: 0.995
   buffer_size: 50000
-  batch_size: 128
+  batch_size: 256
   learning_starts: 1000
   train_freq: 1                  # every env step ...
   gradient_steps: 1              # ... one gradient step
@@ -38,6 +39,6 @@ dqn:
   max_grad_norm: 10
   double_dqn: false
   time_limit_as_terminal: true
-  total_timesteps: 100000
+  total_timesteps: 60000
   threads: 0
   target_cache: true

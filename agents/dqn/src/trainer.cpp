@@ -1,6 +1,7 @@
 #include "pendulum/dqn/trainer.hpp"
 
 #include <fmt/format.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -30,6 +31,7 @@ struct Counters {
   std::int64_t steps_since_training = 0;
   std::int64_t evaluations = 0;
   double wall_s = 0.0;
+  double cpu_s = 0.0;
   double best_score = -std::numeric_limits<double>::infinity();
   std::int64_t best_step = -1;
   double last_score = std::numeric_limits<double>::quiet_NaN();
@@ -164,6 +166,7 @@ TrainResult train(const TrainOptions& opt) {
     k.steps_since_training = n.steps_since_training();
     k.evaluations = n.evaluations();
     k.wall_s = n.wall_s();
+    k.cpu_s = n.cpu_s();
     k.best_score = n.best_score();
     k.best_step = n.best_step();
     k.last_score = n.last_score();
@@ -182,6 +185,13 @@ TrainResult train(const TrainOptions& opt) {
 
   const auto clock_start = std::chrono::steady_clock::now();
   const double wall_offset = k.wall_s;
+  // CPU time of this process, so that runs on a shared machine can be compared.
+  auto cpu = [&] {
+    rusage u{};
+    ::getrusage(RUSAGE_SELF, &u);
+    return k.cpu_s + double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
   auto wall = [&] {
     return wall_offset + std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   };
@@ -247,6 +257,7 @@ TrainResult train(const TrainOptions& opt) {
     n->set_gradient_steps(learner.gradient_steps());
     n->set_steps_since_training(k.steps_since_training);
     n->set_wall_s(wall());
+    n->set_cpu_s(cpu());
     n->set_best_score(k.best_score);
     n->set_best_step(k.best_step);
     n->set_first_target_step(k.first_target_step);
@@ -402,11 +413,11 @@ TrainResult train(const TrainOptions& opt) {
 
   save_last();
   const std::string summary = fmt::format(
-      "{{\"best_score\": {}, \"best_step\": {}, \"total_steps\": {}, \"wall_s\": {:.3f}, \"episodes\": {}, "
+      "{{\"best_score\": {}, \"best_step\": {}, \"total_steps\": {}, \"wall_s\": {:.3f}, \"cpu_s\": {:.3f}, \"episodes\": {}, "
       "\"gradient_steps\": {}, \"evaluations\": {}, \"last_score\": {}, \"target_score\": {}, "
       "\"first_target_step\": {}, \"first_target_wall_s\": {}, \"stopped_at_target\": {}, "
       "\"threads\": {}, \"seed\": {}, \"env\": \"{}\"}}\n",
-      json_number(k.best_score), k.best_step, k.total_steps, result.wall_s, k.episodes,
+      json_number(k.best_score), k.best_step, k.total_steps, result.wall_s, cpu(), k.episodes,
       learner.gradient_steps(), k.evaluations, json_number(k.last_score), json_number(rc.eval.target_score),
       k.first_target_step < 0 ? "null" : std::to_string(k.first_target_step),
       json_number(k.first_target_wall_s), reached ? "true" : "false", lc.threads, rc.seed, rc.env.endpoint);

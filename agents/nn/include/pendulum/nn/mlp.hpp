@@ -1,7 +1,7 @@
 #pragma once
 // A fully connected network (hidden layers ReLU, output linear) on Eigen, float32.
 //
-// Layout, chosen by measurement (agents/nn/README.md): feature-major, one column per sample, so a
+// Layout (agents/nn/README.md): feature-major, one column per sample, so a
 // layer is one GEMM W(out x in) * X(in x batch) and the batch is contiguous in memory. All
 // parameters live in one flat vector (layer by layer: W column-major, then b), so that Adam, the
 // gradient norm, the target-network copy and the checkpoint are each one loop over one buffer.
