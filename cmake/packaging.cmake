@@ -1,7 +1,9 @@
 # Installation of the rig's service files, and CPack's .deb for the host architecture:
-#   cmake --install <build> --prefix /usr      # binaries, configs, unit
+#   cmake --install <build>                    # binaries, configs, unit under CMAKE_INSTALL_PREFIX
 #   (cd <build> && cpack -G DEB)               # pendulum_<version>_<arch>.deb
-# For a package build turn -march=native off: -DPENDULUM_NATIVE=OFF.
+# A package for the Pi: configure with -DCMAKE_INSTALL_PREFIX=/usr -DPENDULUM_NATIVE=OFF, so the
+# unit names /usr/bin/... and /etc/pendulum/lli-rig.yaml. The unit's paths are fixed when CMake
+# configures, so the package uses the same prefix as the build.
 include(GNUInstallDirs)
 
 # The unit names the installed binaries and /etc/pendulum/lli-rig.yaml (under the prefix's etc).
@@ -22,7 +24,7 @@ set(CPACK_PACKAGE_VENDOR "pendulum project")
 set(CPACK_PACKAGE_CONTACT "pendulum maintainers <maintainers@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_PACKAGING_INSTALL_PREFIX ${CMAKE_INSTALL_PREFIX})
 set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)            # pendulum_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)             # dependencies from the linked libraries
