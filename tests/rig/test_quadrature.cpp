@@ -92,3 +92,32 @@ TEST_CASE("the decoding thread keeps up and stops", "[quadrature]") {
   enc.poll();         // and the loop can drain the rest itself
   CHECK(enc.read().count == 5000);
 }
+
+#include "pendulum/lli/hw/edge_merge.hpp"
+
+TEST_CASE("edge merger: per-line batches come out in time order, newer than the cut held", "[quadrature]") {
+  EdgeMerger m;
+  // Forward motion A+, B+, A-, B-, A+ at t = 10, 20, 30, 40, 50, delivered line by line.
+  for (auto e : {EdgeEvent{10, 0, true}, EdgeEvent{30, 0, false}, EdgeEvent{50, 0, true}}) REQUIRE(m.push(e));
+  for (auto e : {EdgeEvent{20, 1, true}, EdgeEvent{40, 1, false}}) REQUIRE(m.push(e));
+  std::array<EdgeEvent, 8> out{};
+  const std::size_t n = m.pop_until(45, out);
+  REQUIRE(n == 4);
+  QuadratureDecoder d(0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) CHECK(out[i - 1].t_ns < out[i].t_ns);
+    d.on_edge(out[i].line, out[i].level);
+  }
+  CHECK(d.count() == 4);
+  CHECK(d.redundant() == 0);
+  CHECK(m.pending() == 1);  // t = 50 waits: an older B edge could still be on its way
+  CHECK(m.pop_until(100, out) == 1);
+  CHECK(out[0].t_ns == 50);
+}
+
+TEST_CASE("edge merger: a full line queue refuses events", "[quadrature]") {
+  EdgeMerger m;
+  for (std::size_t i = 0; i < EdgeMerger::kCapacity; ++i) REQUIRE(m.push({std::int64_t(i), 0, i % 2 == 0}));
+  CHECK_FALSE(m.push({1000, 0, true}));
+  CHECK(m.push({1000, 1, true}));  // the other line has its own room
+}

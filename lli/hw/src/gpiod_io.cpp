@@ -113,20 +113,16 @@ std::uint8_t GpiodEncoderSource::levels() {
 }
 
 void GpiodEncoderSource::fill(int i) {
-  Queue& q = queues_[i];
   gpiod_line_event buf[16];
   for (;;) {
     const int n = gpiod_line_event_read_fd_multiple(fds_[i], buf, 16);
     if (n <= 0) return;  // EAGAIN: empty
     for (int k = 0; k < n; ++k) {
-      if (q.size == q.ev.size()) {
-        ++dropped_;
-        continue;
-      }
-      EdgeEvent& e = q.ev[(q.head + q.size++) % q.ev.size()];
+      EdgeEvent e;
       e.t_ns = static_cast<std::int64_t>(buf[k].ts.tv_sec) * kNsPerS + buf[k].ts.tv_nsec;
       e.line = static_cast<std::uint8_t>(i);
       e.level = buf[k].event_type == GPIOD_LINE_EVENT_RISING_EDGE;
+      if (!merger_.push(e)) ++dropped_;
     }
     if (n < 16) return;
   }
@@ -138,27 +134,13 @@ std::size_t GpiodEncoderSource::read_edges(std::span<EdgeEvent> out) {
   const std::int64_t cut = clock.now_ns() - holdback_ns_;
   fill(0);
   fill(1);
-  std::size_t n = 0;
-  while (n < out.size()) {
-    int pick = -1;
-    for (int i = 0; i < 2; ++i) {
-      const Queue& q = queues_[i];
-      if (q.size == 0 || q.ev[q.head].t_ns > cut) continue;
-      if (pick < 0 || q.ev[q.head].t_ns < queues_[pick].ev[queues_[pick].head].t_ns) pick = i;
-    }
-    if (pick < 0) break;
-    Queue& q = queues_[pick];
-    out[n++] = q.ev[q.head];
-    q.head = (q.head + 1) % q.ev.size();
-    --q.size;
-  }
-  return n;
+  return merger_.pop_until(cut, out);
 }
 
 bool GpiodEncoderSource::wait_edges(std::int64_t timeout_ns) {
   pollfd p[2] = {{fds_[0], POLLIN, 0}, {fds_[1], POLLIN, 0}};
   // Held-back events become readable by time alone: do not sleep past them.
-  const bool held = queues_[0].size + queues_[1].size > 0;
+  const bool held = merger_.pending() > 0;
   const int ms = held ? 1 : static_cast<int>(timeout_ns / 1'000'000);
   return ::poll(p, 2, ms) > 0 || held;
 }

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "pendulum/lli/hw/edge_merge.hpp"
 #include "pendulum/lli/hw/io.hpp"
 
 struct gpiod_chip;
@@ -73,14 +74,10 @@ class GpiodEncoderSource final : public EdgeSource {
   std::uint64_t dropped() const override { return dropped_; }
 
  private:
-  struct Queue {
-    std::array<EdgeEvent, 128> ev{};
-    std::size_t head = 0, size = 0;
-  };
   void fill(int i);
   std::array<gpiod_line*, 2> lines_{};
   std::array<int, 2> fds_{-1, -1};
-  std::array<Queue, 2> queues_{};
+  EdgeMerger merger_;
   std::int64_t holdback_ns_;
   std::uint64_t dropped_ = 0;
 };
