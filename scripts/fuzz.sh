@@ -2,7 +2,7 @@
 # Fuzzes the daemon's message handling (lli/fuzz) under ASan + UBSan + LSan for a bounded time.
 #   scripts/fuzz.sh [SECONDS] [libFuzzer flags...]     default 60 s; e.g. scripts/fuzz.sh 0 -runs=10000000
 # Builds in ${PENDULUM_FUZZ_BUILD_DIR:-build-fuzz} with clang; keeps the grown corpus there
-# (corpus/), seeds it from pendulum-lli-fuzz-corpus. Exits non-zero on any crash, leak,
+# (corpus/), seeds it from pendulum-lli-fuzz-corpus and lli/fuzz/regressions/ (past findings). Exits non-zero on any crash, leak,
 # sanitizer report or safety-rule violation; the reproducer is left in artifacts/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -32,7 +32,7 @@ echo "fuzz.sh: fuzzing pendulum-lli's message handling ${seconds:+for ${seconds}
 set +e
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
-  "$build/bin/pendulum-lli-fuzz" "$build/corpus" "$build/seeds" \
+  "$build/bin/pendulum-lli-fuzz" "$build/corpus" "$build/seeds" "$root/lli/fuzz/regressions" \
     "${time_flag[@]}" -max_len=2048 -timeout=10 -rss_limit_mb=2048 -detect_leaks=1 \
     -print_final_stats=1 -artifact_prefix="$build/artifacts/" "$@" >"$log" 2>&1
 status=$?

@@ -120,6 +120,13 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--steps", bench.steps, "round trips per transport")->check(CLI::PositiveNumber);
   bench_cmd->add_option("--endpoint", bench.endpoint,
                         "measure a running daemon at this endpoint instead of an in-process one");
+  std::string key_prefix;
+  bool force = false;
+  CLI::App* keygen_cmd = app.add_subcommand(
+      "keygen", "make a CURVE key pair: PREFIX.key (secret, mode 0600) and PREFIX.pub (give this "
+                "one to the other side; append a client's to controller_keys or observer_keys)");
+  keygen_cmd->add_option("prefix", key_prefix, "e.g. keys/server or keys/alice")->required();
+  keygen_cmd->add_flag("--force", force, "overwrite existing key files");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -127,6 +134,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (*bench_cmd) return pendulum::lli::run_bench(bench);
+    if (*keygen_cmd) {
+      const auto keys = pendulum::lli::generate_curve_key_pair();
+      pendulum::lli::write_key_pair(key_prefix, keys, force);
+      std::printf("%s.key (secret) and %s.pub written; public key %s\n", key_prefix.c_str(),
+                  key_prefix.c_str(), keys.public_key.c_str());
+      return 0;
+    }
     if (config_file.empty()) {
       std::fprintf(stderr, "pendulum-lli: --config FILE is required (see --help)\n");
       return 2;

@@ -7,8 +7,13 @@ Needs Debian's python3-zmq and python3-protobuf, and the generated module pendul
         info = c.hello()
         obs = c.reset()                 # takes the controller lease
         obs = c.step(action_index=2)    # 0 = -U, 1 = 0 V, 2 = +U
+
+CURVE (a daemon with security.curve: true): pass curve=CurveKeys.from_files(server_pub, my_key),
+or set PENDULUM_LLI_SERVER_KEY (the daemon's .pub) and PENDULUM_LLI_CLIENT_KEY (our .key from
+`pendulum-lli keygen`), which every Client and Observer picks up by default.
 """
 import math
+import os
 
 import zmq
 
@@ -26,18 +31,76 @@ class LliError(RuntimeError):
         self.code_name = code_name
 
 
+class CurveKeys:
+    """The daemon's public key and this client's key pair (Z85 text, pendulum-lli keygen files)."""
+
+    def __init__(self, server_public_key, public_key, secret_key):
+        self.server_public_key, self.public_key, self.secret_key = server_public_key, public_key, secret_key
+
+    @staticmethod
+    def from_files(server_pub_file, client_key_file):
+        server = None
+        with open(server_pub_file) as f:
+            for line in f:
+                words = line.split()
+                if words and len(words[0]) == 40:
+                    server = words[0]
+                    break
+        if server is None:
+            raise ValueError(f"{server_pub_file}: no CURVE public key (40 Z85 characters) in it")
+        pair = {}
+        with open(client_key_file) as f:
+            for line in f:
+                name, eq, value = line.partition("=")
+                if eq and name.strip() in ("public", "secret"):
+                    pair[name.strip()] = value.strip()
+        if len(pair.get("public", "")) != 40 or len(pair.get("secret", "")) != 40:
+            raise ValueError(f"{client_key_file}: not a CURVE key pair file (pendulum-lli keygen)")
+        return CurveKeys(server, pair["public"], pair["secret"])
+
+    @staticmethod
+    def from_environment():
+        server = os.environ.get("PENDULUM_LLI_SERVER_KEY", "")
+        client = os.environ.get("PENDULUM_LLI_CLIENT_KEY", "")
+        if not server and not client:
+            return None
+        if not server or not client:
+            raise ValueError("CURVE: set both PENDULUM_LLI_SERVER_KEY and PENDULUM_LLI_CLIENT_KEY, or neither")
+        return CurveKeys.from_files(server, client)
+
+    def apply(self, socket):
+        socket.curve_serverkey = self.server_public_key.encode()
+        socket.curve_publickey = self.public_key.encode()
+        socket.curve_secretkey = self.secret_key.encode()
+
+
+_FROM_ENVIRONMENT = object()
+
+
 class Client:
     """One DEALER connection to the daemon's control socket."""
 
-    def __init__(self, endpoint, timeout_ms=5000, name="pendulum-python-client", context=None):
+    def __init__(self, endpoint, timeout_ms=5000, name="pendulum-python-client", context=None,
+                 curve=_FROM_ENVIRONMENT):
         self.endpoint = endpoint
         self.timeout_ms = timeout_ms
         self.name = name
         self._context = context or zmq.Context.instance()
+        self._curve = CurveKeys.from_environment() if curve is _FROM_ENVIRONMENT else curve
+        self._next_id = 1
+        self._open()
+
+    def _open(self):
         self._socket = self._context.socket(zmq.DEALER)
         self._socket.setsockopt(zmq.LINGER, 0)
-        self._socket.connect(endpoint)
-        self._next_id = 1
+        if self._curve is not None:
+            self._curve.apply(self._socket)
+        self._socket.connect(self.endpoint)
+
+    def reconnect(self):
+        """A fresh connection (after a TIMEOUT, e.g. a daemon restart); send reset next."""
+        self._socket.close(0)
+        self._open()
 
     def close(self):
         self._socket.close(0)
@@ -110,9 +173,12 @@ class Client:
 class Observer:
     """A SUB connection to the telemetry socket."""
 
-    def __init__(self, telemetry_endpoint, context=None):
+    def __init__(self, telemetry_endpoint, context=None, curve=_FROM_ENVIRONMENT):
         self._socket = (context or zmq.Context.instance()).socket(zmq.SUB)
         self._socket.setsockopt(zmq.LINGER, 0)
+        curve = CurveKeys.from_environment() if curve is _FROM_ENVIRONMENT else curve
+        if curve is not None:
+            curve.apply(self._socket)
         self._socket.setsockopt(zmq.SUBSCRIBE, b"")
         self._socket.connect(telemetry_endpoint)
 

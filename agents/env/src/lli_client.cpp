@@ -2,7 +2,12 @@
 
 #include <zmq.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "pendulum/v1/lli.pb.h"
 
@@ -22,35 +27,142 @@ RemoteObservation convert(const v1::Observation& o) {
   return r;
 }
 
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+bool valid_key(const std::string& k) {
+  std::uint8_t raw[32];
+  return k.size() == 40 && zmq_z85_decode(raw, k.c_str()) != nullptr;
+}
+
+// A socket with CURVE set up, plus a monitor that turns a failed handshake into an error now
+// rather than a timeout later.
+struct SecureSocket {
+  SecureSocket(zmq::context_t& context, zmq::socket_type type, const CurveKeys& curve)
+      : socket(context, type), monitor(context, zmq::socket_type::pair) {
+    socket.set(zmq::sockopt::linger, 0);
+    if (curve.enabled()) {
+      socket.set(zmq::sockopt::curve_serverkey, curve.server_public_key);
+      socket.set(zmq::sockopt::curve_publickey, curve.public_key);
+      socket.set(zmq::sockopt::curve_secretkey, curve.secret_key);
+    }
+    static std::atomic<unsigned> counter{0};
+    const std::string address = "inproc://pendulum-lli-client-monitor-" + std::to_string(counter++);
+    if (zmq_socket_monitor(socket.handle(), address.c_str(),
+                           ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                               ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL) == 0)
+      monitor.connect(address);
+  }
+  ~SecureSocket() { zmq_socket_monitor(socket.handle(), nullptr, 0); }
+  // Throws LliError(-2, AUTH_FAILED) if a handshake failed since the last look.
+  void check(const std::string& endpoint, bool curve) {
+    zmq::message_t event, address;
+    if (!monitor.recv(event, zmq::recv_flags::dontwait)) return;
+    if (event.more()) (void)monitor.recv(address, zmq::recv_flags::dontwait);
+    std::uint16_t id = 0;
+    std::uint32_t value = 0;
+    if (event.size() >= 6) {
+      std::memcpy(&id, event.data(), 2);
+      std::memcpy(&value, static_cast<const char*>(event.data()) + 2, 4);
+    }
+    const std::string hint =
+        curve ? " (is our key in the daemon's controller_keys_file / observer_keys_file, and "
+                "PENDULUM_LLI_SERVER_KEY the daemon's .pub?)"
+              : " (the daemon may require CURVE: set PENDULUM_LLI_SERVER_KEY and "
+                "PENDULUM_LLI_CLIENT_KEY)";
+    if (id == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH)
+      throw LliError(-2, "AUTH_FAILED", "pendulum-lli at " + endpoint + " refused this client's "
+                     "CURVE key (ZAP status " + std::to_string(value) + ")" + hint);
+    throw LliError(-2, "AUTH_FAILED", "security handshake with pendulum-lli at " + endpoint +
+                   " failed (CURVE on one side only, or a wrong server key)" + hint);
+  }
+  zmq::socket_t socket;
+  zmq::socket_t monitor;
+};
+
 }  // namespace
 
+CurveKeys CurveKeys::from_files(const std::string& server_pub_file, const std::string& client_key_file) {
+  CurveKeys k;
+  {
+    std::ifstream in(server_pub_file);
+    if (!in) throw std::runtime_error(server_pub_file + ": cannot read the daemon's public key");
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream words(trim(line));
+      std::string key;
+      words >> key;
+      if (valid_key(key)) {
+        k.server_public_key = key;
+        break;
+      }
+    }
+    if (k.server_public_key.empty())
+      throw std::runtime_error(server_pub_file + ": no CURVE public key (40 Z85 characters) in it");
+  }
+  std::ifstream in(client_key_file);
+  if (!in) throw std::runtime_error(client_key_file + ": cannot read this client's key pair");
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string name = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+    if (name == "public") k.public_key = value;
+    if (name == "secret") k.secret_key = value;
+  }
+  if (!valid_key(k.public_key) || !valid_key(k.secret_key))
+    throw std::runtime_error(client_key_file + ": not a CURVE key pair file (pendulum-lli keygen "
+                             "writes one: 'public = ...' and 'secret = ...')");
+  return k;
+}
+
+CurveKeys CurveKeys::from_environment() {
+  const char* server = std::getenv("PENDULUM_LLI_SERVER_KEY");
+  const char* client = std::getenv("PENDULUM_LLI_CLIENT_KEY");
+  const bool s = server && *server, c = client && *client;
+  if (!s && !c) return {};
+  if (s != c)
+    throw std::runtime_error("CURVE: set both PENDULUM_LLI_SERVER_KEY (the daemon's .pub) and "
+                             "PENDULUM_LLI_CLIENT_KEY (this client's .key), or neither");
+  return from_files(server, client);
+}
+
 struct LliClient::Impl {
-  Impl(const std::string& ep, int timeout) : endpoint(ep), timeout_ms(timeout),
-      context(1), socket(context, zmq::socket_type::dealer) {
-    socket.set(zmq::sockopt::linger, 0);
-    socket.connect(endpoint);
+  Impl(const std::string& ep, int timeout, CurveKeys keys)
+      : endpoint(ep), timeout_ms(timeout), curve(std::move(keys)), context(1) {
+    open();
+  }
+  void open() {
+    link = std::make_unique<SecureSocket>(context, zmq::socket_type::dealer, curve);
+    link->socket.connect(endpoint);
   }
   std::string endpoint;
   int timeout_ms;
+  CurveKeys curve;
   std::string name;
   zmq::context_t context;
-  zmq::socket_t socket;
+  std::unique_ptr<SecureSocket> link;
   std::uint64_t request_id = 1;
   bool holds_lease = false;
   v1::Envelope request, reply;
   std::string buffer;
 
   std::string round_trip_bytes(const std::string& bytes, std::uint64_t expect_id, bool match_id) {
+    zmq::socket_t& socket = link->socket;
+    link->check(endpoint, curve.enabled());
     socket.send(zmq::buffer(bytes), zmq::send_flags::none);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
     for (;;) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
           deadline - std::chrono::steady_clock::now());
-      std::vector<zmq::pollitem_t> items{{socket.handle(), 0, ZMQ_POLLIN, 0}};
+      std::vector<zmq::pollitem_t> items{{socket.handle(), 0, ZMQ_POLLIN, 0},
+                                         {link->monitor.handle(), 0, ZMQ_POLLIN, 0}};
       if (left.count() <= 0 || zmq::poll(items, left) == 0)
         throw LliError(-1, "TIMEOUT",
                        "no reply from pendulum-lli at " + endpoint + " within " +
                            std::to_string(timeout_ms) + " ms (is the daemon running?)");
+      if (items[1].revents & ZMQ_POLLIN) link->check(endpoint, curve.enabled());
       zmq::message_t msg;
       if (!socket.recv(msg, zmq::recv_flags::dontwait)) continue;
       std::string bytes(static_cast<const char*>(msg.data()), msg.size());
@@ -88,8 +200,9 @@ struct LliClient::Impl {
   }
 };
 
-LliClient::LliClient(const std::string& endpoint, int timeout_ms, std::string client_name)
-    : impl_(std::make_unique<Impl>(endpoint, timeout_ms)) {
+LliClient::LliClient(const std::string& endpoint, int timeout_ms, std::string client_name,
+                     CurveKeys curve)
+    : impl_(std::make_unique<Impl>(endpoint, timeout_ms, std::move(curve))) {
   impl_->name = std::move(client_name);
 }
 
@@ -104,6 +217,13 @@ LliClient::~LliClient() {
 }
 
 const std::string& LliClient::endpoint() const { return impl_->endpoint; }
+bool LliClient::holds_lease() const { return impl_->holds_lease; }
+
+void LliClient::reconnect() {
+  impl_->link.reset();
+  impl_->holds_lease = false;
+  impl_->open();
+}
 std::uint64_t LliClient::next_request_id() const { return impl_->request_id; }
 
 RemoteInfo LliClient::hello() {
@@ -203,7 +323,8 @@ RemoteStats LliClient::stats() {
   const auto& s = r.stats();
   return {s.requests(), s.errors(), s.malformed(), s.oversized(), s.unsupported_version(),
           s.out_of_order(), s.ticks(), s.overruns(), s.watchdog_fired(), s.leases_granted(),
-          s.leases_lost(), s.max_tick_latency_ns()};
+          s.leases_lost(), s.max_tick_latency_ns(), s.commands_superseded(),
+          s.permission_denied()};
 }
 
 std::string LliClient::request_raw(const std::string& bytes) {
@@ -213,24 +334,30 @@ std::string LliClient::request_raw(const std::string& bytes) {
 // ---- observer ----
 
 struct LliObserver::Impl {
-  explicit Impl(const std::string& endpoint) : context(1), socket(context, zmq::socket_type::sub) {
-    socket.set(zmq::sockopt::linger, 0);
-    socket.set(zmq::sockopt::subscribe, "");
-    socket.connect(endpoint);
+  Impl(const std::string& ep, const CurveKeys& curve)
+      : endpoint(ep), curve_on(curve.enabled()), context(1),
+        link(context, zmq::socket_type::sub, curve) {
+    link.socket.set(zmq::sockopt::subscribe, "");
+    link.socket.connect(endpoint);
   }
+  std::string endpoint;
+  bool curve_on;
   zmq::context_t context;
-  zmq::socket_t socket;
+  SecureSocket link;
   v1::Envelope envelope;
 };
 
-LliObserver::LliObserver(const std::string& endpoint) : impl_(std::make_unique<Impl>(endpoint)) {}
+LliObserver::LliObserver(const std::string& endpoint, CurveKeys curve)
+    : impl_(std::make_unique<Impl>(endpoint, curve)) {}
 LliObserver::~LliObserver() = default;
 
 std::optional<RemoteObservation> LliObserver::next(int timeout_ms) {
-  std::vector<zmq::pollitem_t> items{{impl_->socket.handle(), 0, ZMQ_POLLIN, 0}};
+  std::vector<zmq::pollitem_t> items{{impl_->link.socket.handle(), 0, ZMQ_POLLIN, 0},
+                                     {impl_->link.monitor.handle(), 0, ZMQ_POLLIN, 0}};
   if (zmq::poll(items, std::chrono::milliseconds(timeout_ms)) == 0) return std::nullopt;
+  if (items[1].revents & ZMQ_POLLIN) impl_->link.check(impl_->endpoint, impl_->curve_on);
   zmq::message_t msg;
-  if (!impl_->socket.recv(msg, zmq::recv_flags::dontwait)) return std::nullopt;
+  if (!impl_->link.socket.recv(msg, zmq::recv_flags::dontwait)) return std::nullopt;
   if (!impl_->envelope.ParseFromArray(msg.data(), int(msg.size())) ||
       !impl_->envelope.has_observation())
     return std::nullopt;

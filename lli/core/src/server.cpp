@@ -3,10 +3,12 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 namespace pendulum::lli {
@@ -71,6 +73,46 @@ Settings read_settings(const YAML::Node& root, const std::string& file) {
   if (!(s.server.stats_interval_s >= 0.0)) log.fail("stats_interval_s", "must be >= 0");
   log.finish();
 
+  ConfigSection sec = top.child("security");
+  SecuritySettings& security = s.server.security;
+  security.curve = sec.get<bool>("curve", false);
+  security.allow_insecure_network = sec.get<bool>("allow_insecure_network", false);
+  // Key files are found next to the configuration file unless given absolute.
+  const auto beside = [&](const std::string& key) -> std::string {
+    const auto f = sec.get<std::string>(key, "");
+    if (f.empty()) return f;
+    const std::filesystem::path p(f);
+    return p.is_absolute() ? f : (std::filesystem::path(file).parent_path() / p).string();
+  };
+  security.server_key_file = beside("server_key_file");
+  security.controller_keys_file = beside("controller_keys_file");
+  security.observer_keys_file = beside("observer_keys_file");
+  if (security.curve) {
+    if (security.server_key_file.empty()) sec.fail("server_key_file", "is required when curve is true");
+    if (security.controller_keys_file.empty())
+      sec.fail("controller_keys_file", "is required when curve is true");
+    security.server_keys = read_key_pair_file(security.server_key_file);
+    read_allowed_keys(security.controller_keys_file, Access::control, security.allowed);
+    if (!security.observer_keys_file.empty())
+      read_allowed_keys(security.observer_keys_file, Access::observe, security.allowed);
+    if (!zmq_has("curve")) sec.fail("curve", "is true but this libzmq has no CURVE support");
+  } else {
+    for (const char* k : {"server_key_file", "controller_keys_file", "observer_keys_file"})
+      if (sec.has(k)) sec.fail(k, "is set but curve is false (set security.curve: true)");
+    if (!security.allow_insecure_network) {
+      if (!is_local_endpoint(s.server.control_endpoint))
+        control.fail("endpoint", "'" + s.server.control_endpoint +
+                                     "' is not loopback and security.curve is false: anyone on "
+                                     "the network could drive the motor. Set security.curve: true "
+                                     "(see pendulum-lli keygen) or security.allow_insecure_network: true");
+      if (!is_local_endpoint(s.server.telemetry_endpoint))
+        telemetry.fail("endpoint", "'" + s.server.telemetry_endpoint +
+                                       "' is not loopback and security.curve is false. Set "
+                                       "security.curve: true or security.allow_insecure_network: true");
+    }
+  }
+  sec.finish();
+
   ConfigSection rt = top.child("realtime");
   s.realtime.priority = rt.get<int>("priority", s.realtime.priority);
   if (s.realtime.priority < 0 || s.realtime.priority > 99) rt.fail("priority", "must be in 0 .. 99");
@@ -114,9 +156,34 @@ void bind_or_explain(zmq::socket_t& s, const std::string& endpoint, const char* 
 }  // namespace
 
 Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context)
-    : config_(config), daemon_(daemon), clock_(clock),
+    : config_(config), daemon_(daemon), clock_(clock), zap_(context, zmq::socket_type::rep),
       control_(context, zmq::socket_type::router), telemetry_(context, zmq::socket_type::pub),
       monitor_(context, zmq::socket_type::pair) {
+  const SecuritySettings& sec = config_.security;
+  if (sec.curve) {
+    // libzmq lets every CURVE client in when no ZAP handler is bound: bind it before anything.
+    zap_.set(zmq::sockopt::linger, 0);
+    bind_or_explain(zap_, "inproc://zeromq.zap.01", "ZAP (authentication)");
+    for (zmq::socket_t* s : {&control_, &telemetry_}) {
+      s->set(zmq::sockopt::curve_server, 1);
+      s->set(zmq::sockopt::curve_secretkey, sec.server_keys.secret_key);
+      s->set(zmq::sockopt::zap_domain, "pendulum-lli");
+    }
+    std::size_t observers = 0;
+    for (const auto& kv : sec.allowed) observers += kv.second.access == Access::observe;
+    spdlog::info("CURVE on: server key {}, {} controller and {} observe-only client keys",
+                 sec.server_keys.public_key, sec.allowed.size() - observers, observers);
+  } else {
+    for (const auto* ep : {&config_.control_endpoint, &config_.telemetry_endpoint}) {
+      if (is_local_endpoint(*ep)) continue;
+      if (!sec.allow_insecure_network)
+        throw std::runtime_error("refusing to serve plain TCP on the non-loopback endpoint '" + *ep +
+                                 "' (set security.curve: true, or allow_insecure_network: true)");
+      spdlog::warn("INSECURE: plain TCP on {} without authentication or encryption: anyone who "
+                   "reaches this address can drive the motor (security.allow_insecure_network)",
+                   *ep);
+    }
+  }
   control_.set(zmq::sockopt::linger, 0);
   control_.set(zmq::sockopt::maxmsgsize, std::int64_t(config_.max_message_bytes));
   control_.set(zmq::sockopt::sndhwm, 1000);
@@ -173,6 +240,47 @@ void Server::drain_monitor() {
         spdlog::debug("connection closed (fd {}) before any request", fd);
       }
     }
+  }
+}
+
+void Server::serve_zap() {
+  // ZAP 1.0 (ZeroMQ RFC 27): version, request id, domain, address, identity, mechanism,
+  // credentials -> version, request id, status code, status text, user id, metadata.
+  for (;;) {
+    std::vector<zmq::message_t> request;
+    zmq::message_t part;
+    if (!zap_.recv(part, zmq::recv_flags::dontwait)) return;
+    request.push_back(std::move(part));
+    while (request.back().more()) {
+      request.emplace_back();
+      if (!zap_.recv(request.back(), zmq::recv_flags::dontwait)) break;
+    }
+    std::string status = "400", text = "unknown key", user;
+    std::string address = request.size() > 3 ? request[3].to_string() : "?";
+    if (request.size() >= 7 && request[0].to_string_view() == "1.0" &&
+        request[5].to_string_view() == "CURVE" && request[6].size() == 32) {
+      char z85[41];
+      zmq_z85_encode(z85, static_cast<const std::uint8_t*>(request[6].data()), 32);
+      const auto it = config_.security.allowed.find(z85);
+      if (it != config_.security.allowed.end()) {
+        status = "200";
+        text = "OK";
+        const bool control = it->second.access == Access::control;
+        user = std::string(control ? "control:" : "observe:") + it->second.name;
+        spdlog::info("CURVE client '{}' ({}) authenticated from {}", it->second.name,
+                     control ? "controller" : "observe-only", address);
+      } else if (++zap_refused_ <= 20 || zap_refused_ % 1000 == 0) {
+        spdlog::warn("refused CURVE key {} from {} (not in the allowed keys; {} refused so far)", z85,
+                     address, zap_refused_);
+      }
+    } else {
+      text = "CURVE required";
+    }
+    const std::string id = request.size() > 1 ? request[1].to_string() : "";
+    std::array<std::string, 6> reply{"1.0", id, status, text, user, ""};
+    for (std::size_t i = 0; i < reply.size(); ++i)
+      (void)zap_.send(zmq::buffer(reply[i]),
+                      i + 1 < reply.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
   }
 }
 
@@ -238,8 +346,14 @@ void Server::serve_ready(int max_messages, std::int64_t now_ns) {
       if (uses_delimiter_.size() > 4096) uses_delimiter_.clear();  // bounded; refilled as they speak
       uses_delimiter_[peer] = delimiter;
     }
+    // With CURVE, the ZAP handler's verdict rides on every message as its User-Id.
+    Access access = Access::control;
+    if (config_.security.curve) {
+      const char* user = zmq_msg_gets(const_cast<zmq_msg_t*>(payload->handle()), "User-Id");
+      if (!user || std::strncmp(user, "control:", 8) != 0) access = Access::observe;
+    }
     const std::string_view bytes(static_cast<const char*>(payload->data()), payload->size());
-    if (daemon_.handle(peer, bytes, now_ns, reply_)) send_reply(id, delimiter, reply_);
+    if (daemon_.handle(peer, bytes, now_ns, reply_, access)) send_reply(id, delimiter, reply_);
     send_deferred();
     if (daemon_.config().mode == Mode::lockstep && config_.lockstep_telemetry) publish_telemetry();
   }
@@ -270,7 +384,9 @@ void Server::run(const std::atomic<bool>& stop) {
 
 void Server::run_lockstep(const std::atomic<bool>& stop) {
   std::vector<zmq::pollitem_t> items{{control_.handle(), 0, ZMQ_POLLIN, 0},
-                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0}};
+                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0},
+                                     {zap_.handle(), 0, ZMQ_POLLIN, 0}};
+  if (!config_.security.curve) items.pop_back();
   while (!stop.load(std::memory_order_relaxed)) {
     try {
       zmq::poll(items, std::chrono::milliseconds(100));
@@ -279,6 +395,7 @@ void Server::run_lockstep(const std::atomic<bool>& stop) {
       throw;
     }
     const std::int64_t now = clock_.now_ns();
+    if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
     if (items[1].revents & ZMQ_POLLIN) drain_monitor();
     if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, now);
     daemon_.expire_lease(clock_.now_ns());
@@ -292,7 +409,9 @@ void Server::run_real_time(const std::atomic<bool>& stop) {
   const std::int64_t margin = std::min<std::int64_t>(ms_to_ns(1), period / 4);
   TickScheduler scheduler(period, clock_.now_ns());
   std::vector<zmq::pollitem_t> items{{control_.handle(), 0, ZMQ_POLLIN, 0},
-                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0}};
+                                     {monitor_.handle(), 0, ZMQ_POLLIN, 0},
+                                     {zap_.handle(), 0, ZMQ_POLLIN, 0}};
+  if (!config_.security.curve) items.pop_back();
   while (!stop.load(std::memory_order_relaxed)) {
     for (;;) {
       const std::int64_t remaining = scheduler.next_deadline() - clock_.now_ns();
@@ -303,6 +422,7 @@ void Server::run_real_time(const std::atomic<bool>& stop) {
         if (e.num() == EINTR) continue;
         throw;
       }
+      if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
       if (items[1].revents & ZMQ_POLLIN) drain_monitor();
       if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, clock_.now_ns());
     }

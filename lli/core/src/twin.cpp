@@ -127,7 +127,7 @@ double TwinBackend::delayed_voltage(std::size_t periods_back) const noexcept {
   return history_[(head_ + n - periods_back % n) % n];
 }
 
-void TwinBackend::advance_one_period() noexcept {
+void TwinBackend::advance_one_period() {
   if (config_.action_delay_s == 0.0) {
     plant_.step_voltage(written_);
     return;
@@ -149,13 +149,24 @@ void TwinBackend::advance_one_period() noexcept {
 
 Sample TwinBackend::read(const Tick& tick) noexcept {
   if (state_ == BackendState::active) {
-    for (std::uint32_t i = 0; i < tick.periods; ++i) advance_one_period();
-    const sim::State& s = plant_.state();
-    if (!std::isfinite(s.x) || !std::isfinite(s.xdot) || !std::isfinite(s.theta) ||
-        !std::isfinite(s.thetadot)) {
-      state_ = BackendState::fault;
-      fault_reason_ = "the simulated state is not finite";
-      written_ = 0.0;
+    // Found by the fuzzer: after missed periods a state that overflowed in the first one was
+    // integrated again, and Simulator::step's exception escaped this noexcept function
+    // (std::terminate). Each period is checked, and any failure becomes a latched fault.
+    for (std::uint32_t i = 0; i < tick.periods; ++i) {
+      bool failed = false;
+      try {
+        advance_one_period();
+      } catch (const std::exception&) {
+        failed = true;
+      }
+      const sim::State& s = plant_.state();
+      if (failed || !std::isfinite(s.x) || !std::isfinite(s.xdot) || !std::isfinite(s.theta) ||
+          !std::isfinite(s.thetadot)) {
+        state_ = BackendState::fault;
+        fault_reason_ = "the simulated state is not finite";
+        written_ = 0.0;
+        break;
+      }
     }
   }
   return {plant_.state(), false};

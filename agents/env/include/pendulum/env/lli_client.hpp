@@ -57,13 +57,29 @@ struct RemoteStats {
   std::uint64_t requests = 0, errors = 0, malformed = 0, oversized = 0, unsupported_version = 0;
   std::uint64_t out_of_order = 0, ticks = 0, overruns = 0, watchdog_fired = 0;
   std::uint64_t leases_granted = 0, leases_lost = 0, max_tick_latency_ns = 0;
+  std::uint64_t commands_superseded = 0, permission_denied = 0;
+};
+
+// CURVE (encryption + authentication) towards a daemon with `security.curve: true`: the daemon's
+// public key and this client's key pair, Z85 (files from `pendulum-lli keygen NAME`: NAME.pub is
+// "<key> NAME", NAME.key has "public = ..." and "secret = ..." lines). Empty: plain ZeroMQ.
+struct CurveKeys {
+  std::string server_public_key, public_key, secret_key;
+  bool enabled() const { return !server_public_key.empty(); }
+  static CurveKeys from_files(const std::string& server_pub_file, const std::string& client_key_file);
+  // PENDULUM_LLI_SERVER_KEY (the daemon's .pub) and PENDULUM_LLI_CLIENT_KEY (our .key) when both
+  // are set; neither: plain. So every agent and tool gains CURVE without a new option.
+  static CurveKeys from_environment();
 };
 
 // One DEALER connection to the daemon's control socket. Not thread-safe (one per thread).
+// A failed security handshake throws LliError code -2, "AUTH_FAILED" (refused key, or CURVE on
+// one side only) instead of waiting for the timeout.
 class LliClient {
  public:
   explicit LliClient(const std::string& endpoint, int timeout_ms = 5000,
-                     std::string client_name = "pendulum-cpp-client");
+                     std::string client_name = "pendulum-cpp-client",
+                     CurveKeys curve = CurveKeys::from_environment());
   ~LliClient();  // releases a held lease (best effort, short timeout)
   LliClient(const LliClient&) = delete;
   LliClient& operator=(const LliClient&) = delete;
@@ -76,6 +92,10 @@ class LliClient {
   RemoteObservation observe();
   void release();
   RemoteStats stats();
+  // A new connection (after a TIMEOUT, e.g. the daemon restarted): drops anything queued on the
+  // old one and forgets the lease, which a restarted daemon does not have. Call reset next.
+  void reconnect();
+  bool holds_lease() const;
   // Sends arbitrary bytes as one frame and returns the reply frame (protocol tests).
   std::string request_raw(const std::string& bytes);
   std::uint64_t next_request_id() const;
@@ -89,7 +109,8 @@ class LliClient {
 // A SUB connection to the telemetry socket.
 class LliObserver {
  public:
-  explicit LliObserver(const std::string& telemetry_endpoint);
+  explicit LliObserver(const std::string& telemetry_endpoint,
+                       CurveKeys curve = CurveKeys::from_environment());
   ~LliObserver();
   // The next published observation, or nothing after `timeout_ms`.
   std::optional<RemoteObservation> next(int timeout_ms);

@@ -11,6 +11,7 @@
 #include "pendulum/lli/clock.hpp"
 #include "pendulum/lli/config.hpp"
 #include "pendulum/lli/daemon.hpp"
+#include "pendulum/lli/security.hpp"
 
 namespace pendulum::lli {
 
@@ -22,6 +23,7 @@ struct ServerConfig {
   std::size_t max_message_bytes = 1 << 20;  // hard cap: larger messages drop the connection
   double stats_interval_s = 10.0;      // periodic statistics in the log (0: off)
   std::string ready_file;              // written once bound: the actual endpoints
+  SecuritySettings security;           // CURVE on both sockets, ZAP allow-lists, bind rule
 };
 
 struct RealTimeSettings {
@@ -44,7 +46,8 @@ Settings read_settings(const YAML::Node& root, const std::string& file);
 
 class Server {
  public:
-  // Binds both sockets (throws zmq::error_t naming the endpoint if one cannot be bound).
+  // Binds both sockets (throws std::runtime_error naming the endpoint if one cannot be bound,
+  // or if plain TCP would listen off loopback without security.allow_insecure_network).
   Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context);
   ~Server();
   const std::string& control_endpoint() const { return control_endpoint_; }
@@ -54,6 +57,7 @@ class Server {
 
  private:
   void serve_ready(int max_messages, std::int64_t now_ns);
+  void serve_zap();  // ZeroMQ's authentication requests (CURVE handshakes)
   void drain_monitor();
   void send_reply(const zmq::message_t& id, bool delimiter, const std::string& bytes);
   void send_deferred();
@@ -65,7 +69,8 @@ class Server {
   ServerConfig config_;
   Daemon& daemon_;
   Clock& clock_;
-  zmq::socket_t control_, telemetry_, monitor_;
+  zmq::socket_t zap_, control_, telemetry_, monitor_;  // zap_ first: bound before the others
+  std::uint64_t zap_refused_ = 0;
   std::string control_endpoint_, telemetry_endpoint_;
   std::unordered_map<int, std::string> peer_of_fd_;
   std::unordered_map<std::string, bool> uses_delimiter_;  // REQ peers need the empty frame back

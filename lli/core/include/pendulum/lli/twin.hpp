@@ -47,7 +47,7 @@ class TwinBackend final : public Backend {
 
  private:
   static constexpr std::size_t kMaxDelayPeriods = 64;
-  void advance_one_period() noexcept;
+  void advance_one_period();  // may throw (Simulator::step); read() turns that into a fault
   double delayed_voltage(std::size_t periods_back) const noexcept;
 
   TwinConfig config_;
