@@ -40,3 +40,11 @@ endif()
 # The install script, into a scratch root (no users, no systemctl).
 add_test(NAME rig.systemd.install_script
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${PENDULUM_SOURCE_ROOT})
+
+# The authors' kind of client (Python, ASCII over ZeroMQ) against the daemon on the simulated rig.
+if(TARGET pendulum_lli_rig AND TARGET pendulum-lli)
+  add_test(NAME rig.legacy.pendule_pi_python_client
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/legacy_client.py
+      $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT}/config/lli-rig-sim.yaml)
+  set_tests_properties(rig.legacy.pendule_pi_python_client PROPERTIES TIMEOUT 60)
+endif()
