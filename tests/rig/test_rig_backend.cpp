@@ -111,6 +111,15 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published; cleared
   CHECK(rig->state() == BackendState::active);
   CHECK(rig->statistics().homings == 2);
   CHECK(std::fabs(sim.true_state().x) < 0.01);
+
+  // Again, cleared this time by the client's reset request (the protocol's way).
+  for (int k = 0; k < 100 && rig->state() == BackendState::active; ++k) loop.tick(6.0);
+  REQUIRE(rig->state() == BackendState::fault);
+  ResetProgress progress;
+  Sample reached;
+  CHECK(rig->start_reset(ResetRequest{}, progress, reached).ok());
+  CHECK(rig->state() == BackendState::active);
+  CHECK(rig->statistics().homings == 3);
 }
 
 TEST_CASE("a limit switch closing while active latches FAULT", "[rig]") {

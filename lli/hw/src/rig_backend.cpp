@@ -394,7 +394,12 @@ Status RigBackend::start_reset(const ResetRequest& request, ResetProgress& progr
   if (request.kind == ResetRequest::Kind::state)
     return Status::error(Status::Code::unsupported,
                          "the rig can only reset from rest (hanging, cart at x = 0), not to a given state");
-  if (state_.load() == BackendState::fault) return Status::error(Status::Code::fault, fault_reason());
+  // A reset is the explicit request that clears a latched fault (pendulum.v1 ResetRequest): the
+  // rig re-homes, which blocks, and refuses if the cause is still there.
+  if (state_.load() == BackendState::fault) {
+    const Status cleared = clear_fault();
+    if (!cleared.ok()) return cleared;
+  }
   if (state_.load() != BackendState::active || !homed_)
     return Status::error(Status::Code::unavailable, "the rig is not active (not homed yet)");
   std::lock_guard lock(mutex_);
