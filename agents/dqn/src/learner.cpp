@@ -1,5 +1,7 @@
 #include "pendulum/dqn/learner.hpp"
 
+#include "pendulum/nn/denormals.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -85,7 +87,10 @@ void Learner::refresh_cache() {
     for (int a = 0; a < na; ++a) cache_.q[std::size_t(stale_[j]) * na + a] = q(a, j);
 }
 
-void Learner::shard_job(void* self, int shard) { static_cast<Learner*>(self)->run_shard(shard); }
+void Learner::shard_job(void* self, int shard) {
+  const nn::FlushDenormals ftz;  // per thread; see denormals.hpp
+  static_cast<Learner*>(self)->run_shard(shard);
+}
 
 void Learner::run_shard(int k) {
   Shard& sh = *shards_[k];
@@ -148,6 +153,7 @@ void Learner::run_shard(int k) {
 }
 
 UpdateStats Learner::update(const ReplayBuffer& buffer, const std::int32_t* indices) {
+  const nn::FlushDenormals ftz;
   buffer_ = &buffer;
   indices_ = indices;
   if (config_.target_cache) refresh_cache();
