@@ -31,6 +31,7 @@ def main(argv=None) -> int:
                     help="add a column with another study's best scores for the same values "
                          "(e.g. config/studies/baseline_voltage.yaml beside the DQN's)")
     ap.add_argument("--command", default="", help="the command that produced the runs, for the README")
+    ap.add_argument("--note", default="", help="a paragraph for the README (budget, preset, load)")
     args = ap.parse_args(argv)
     paper = PaperData(Path(args.paper_dir))
     status = 0
@@ -76,6 +77,8 @@ def main(argv=None) -> int:
                       f"(median {statistics.median(walls):.0f} s per run).", ""]
         else:
             lines += [f"No complete run yet under `{args.out}/{study.name}/`.", ""]
+        if args.note:
+            lines += [args.note, ""]
         if study.expected:
             lines += [f"Target (issue 7): {study.expected}.", ""]
         src = study.paper.get("source")

@@ -99,7 +99,10 @@ TEST_CASE("the baseline swings up from rest at 12 V and stays up", "[baseline]")
   CHECK(r.episodes[0].length == 800);
   CHECK(r.episodes[0].balance_steps > 500);
   // Upright (within 0.3 rad) and on the track for the whole last 10 s.
-  REQUIRE(rows.size() == 800);
+  REQUIRE(rows.size() == 801);  // the start state, then one row per step
+  CHECK(rows[0].step == 0);
+  CHECK(rows[0].action == -1);
+  CHECK(rows[800].step == 800);
   for (size_t i = 600; i < rows.size(); ++i) {
     CHECK(std::fabs(sim::wrap_angle(rows[i].theta - std::numbers::pi)) < 0.3);
     CHECK(std::fabs(rows[i].x) < 0.36);

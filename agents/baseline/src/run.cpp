@@ -102,7 +102,12 @@ EvalResult evaluate(Controller& controller, sim::Environment& env, const EvalPro
   double total = 0;
   for (int i = 0; i < int(angles.size()); ++i) {
     controller.reset();
-    sim::Observation obs = env.reset(sim::State{0.0, 0.0, angles[size_t(i)], 0.0});
+    const sim::State start{0.0, 0.0, angles[size_t(i)], 0.0};
+    sim::Observation obs = env.reset(start);
+    // Row 0 is the start state (action -1: none yet), as pendulum-dqn writes it.
+    if (trajectory)
+      trajectory->push_back({i, start.theta, 0, 0.0, start.x, start.xdot, start.theta,
+                             start.thetadot, -1, 0.0, 0.0});
     double ret = 0;
     int length = 0, balance = 0;
     for (;;) {

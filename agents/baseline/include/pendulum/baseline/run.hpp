@@ -35,7 +35,7 @@ RunConfig read_run_config(const std::filesystem::path& file, const std::vector<s
 struct TrajectoryRow {
   int episode_index;
   double theta0;
-  int step;  // 1 = after the first action
+  int step;  // 0 = the start state (action -1), k = after the k-th action
   double t, x, xdot, theta, thetadot;
   int action;
   double voltage, reward;
