@@ -369,8 +369,15 @@ TrainResult train(const TrainOptions& opt) {
       }
       std::copy(next_obs, next_obs + obs_size, obs);
       if (tr.terminated || tr.truncated || k.total_steps >= c.total_timesteps || reached) break;
-      // A daemon runs in real time: do not wait for the episode's end to stop.
-      if (!envs.local() && opt.interrupt && opt.interrupt->load()) break;
+      // A daemon may run in real time: do not wait for the episode's end to stop, and leave the
+      // motor at 0 V (not stored: it is not part of the episode).
+      if (!envs.local() && opt.interrupt && opt.interrupt->load()) {
+        try {
+          env.step(1);
+        } catch (const std::exception&) {
+        }
+        break;
+      }
     }
     ++k.episodes;
     last_episode_score = episode_return / episode_steps;
