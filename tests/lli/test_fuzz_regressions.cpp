@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <tuple>
 
 #include "pendulum/lli/daemon.hpp"
 #include "pendulum/lli/twin.hpp"
@@ -50,28 +51,47 @@ DaemonConfig real_time() {
 
 }  // namespace
 
-TEST_CASE("fuzz regression: a state that overflows during missed periods latches a fault, no crash",
-          "[fuzz]") {
-  // Before the fix, the second of several missed periods integrated a non-finite state and
-  // Simulator::step's exception escaped TwinBackend::read (noexcept): std::terminate.
+TEST_CASE("fuzz regression: absurd start states are refused, the daemon goes on", "[fuzz]") {
+  // Found by the fuzzer: (1) x = 3e223 overflowed during missed periods and Simulator::step's
+  // exception escaped TwinBackend::read (noexcept): std::terminate; (2) thetadot = -4e71 kept
+  // the adaptive integrator busy for minutes: one request froze the daemon. Starts are now
+  // limited to the physical range and read() turns any integrator failure into a latched fault.
   Daemon daemon(real_time(), std::make_unique<TwinBackend>(TwinConfig{}));
   Client c{daemon, "a"};
-  REQUIRE(c.reset_to(1e308, 1e308).has_observation());
+  for (const auto& [x, xdot, thetadot] : {std::tuple{3.123e223, 0.0, 0.0}, std::tuple{0.0, 0.0, -4.25e71},
+                                          std::tuple{0.0, 1e308, 0.0}, std::tuple{10.5, 0.0, 0.0},
+                                          std::tuple{0.0, 0.0, 100.5}}) {
+    INFO("x " << x << " xdot " << xdot << " thetadot " << thetadot);
+    v1::Envelope e;
+    auto* s = e.mutable_reset()->mutable_state();
+    s->set_x(x);
+    s->set_xdot(xdot);
+    s->set_thetadot(thetadot);
+    const auto r = c.send(e);
+    REQUIRE(r.has_error());
+    CHECK(r.error().code() == v1::ERROR_CODE_INVALID_ARGUMENT);
+    CHECK_THAT(r.error().message(), Catch::Contains("physical range"));
+  }
+  // The edge of the range is accepted and integrates (three missed periods at once).
+  v1::Envelope edge;
+  auto* s = edge.mutable_reset()->mutable_state();
+  s->set_x(-10.0);
+  s->set_xdot(10.0);
+  s->set_thetadot(-100.0);
+  REQUIRE(c.send(edge).has_observation());
   c.step_voltage(6.0);
   daemon.tick(3 * kDt, 3);
   const Observation& o = daemon.last_observation();
-  CHECK(o.flags.fault_latched);
+  CHECK(std::isfinite(o.state.x));
+  CHECK(std::isfinite(o.state.thetadot));
+  CHECK_FALSE(o.flags.fault_latched);
+  // Three periods without a new command exceed watchdog.ticks = 2: missed periods count too.
+  CHECK(o.flags.watchdog_fired);
   CHECK(o.applied_voltage == 0.0);
-  CHECK(daemon.backend().state() == BackendState::fault);
-  const auto refused = c.step_voltage(6.0, 3 * kDt);
-  REQUIRE(refused.has_error());
-  CHECK(refused.error().code() == v1::ERROR_CODE_FAULT);
-  // A reset clears the twin's fault and the plant runs again.
-  REQUIRE(c.reset_to(0.0, 0.0).has_observation());
   c.step_voltage(6.0, 3 * kDt);
   daemon.tick(4 * kDt, 1);
-  CHECK_FALSE(daemon.last_observation().flags.fault_latched);
   CHECK(daemon.last_observation().applied_voltage == 6.0);
+  CHECK_FALSE(daemon.last_observation().flags.fault_latched);
 }
 
 TEST_CASE("an observe-only client can read everything but never takes the lease", "[security]") {

@@ -1,5 +1,6 @@
 #include "pendulum/lli/twin.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -104,6 +105,18 @@ Status TwinBackend::start_reset(const ResetRequest& request, ResetProgress& prog
     if (!std::isfinite(start.x) || !std::isfinite(start.xdot) || !std::isfinite(start.theta) ||
         !std::isfinite(start.thetadot))
       return Status::error(Status::Code::invalid_argument, "start state is not finite");
+    // Found by the fuzzer: a finite but absurd start (thetadot = -4e71 rad/s) kept the adaptive
+    // integrator busy for minutes, i.e. one request froze the daemon. Starts are limited to
+    // what the real cart-pendulum can reach.
+    if (std::fabs(start.x) > std::min(info_.track_limit, kMaxStartPosition) ||
+        std::fabs(start.xdot) > kMaxStartSpeed ||
+        std::fabs(start.thetadot) > kMaxStartAngularSpeed)
+      return Status::error(Status::Code::invalid_argument,
+                           "start state outside the twin's physical range (|x| <= " +
+                               std::to_string(std::min(info_.track_limit, kMaxStartPosition)) +
+                               " m, |xdot| <= " +
+                               std::to_string(kMaxStartSpeed) + " m/s, |thetadot| <= " +
+                               std::to_string(kMaxStartAngularSpeed) + " rad/s)");
   }
   if (state_ == BackendState::fault) {
     const Status s = clear_fault();

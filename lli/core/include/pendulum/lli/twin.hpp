@@ -47,6 +47,10 @@ class TwinBackend final : public Backend {
 
  private:
   static constexpr std::size_t kMaxDelayPeriods = 64;
+  // Reset states beyond these are refused (INVALID_ARGUMENT): the rig cannot get there either.
+  static constexpr double kMaxStartPosition = 10.0;       // m (the twin has no track ends)
+  static constexpr double kMaxStartSpeed = 10.0;          // m/s
+  static constexpr double kMaxStartAngularSpeed = 100.0;  // rad/s
   void advance_one_period();  // may throw (Simulator::step); read() turns that into a fault
   double delayed_voltage(std::size_t periods_back) const noexcept;
 

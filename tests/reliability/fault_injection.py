@@ -1,0 +1,249 @@
+#!/usr/bin/python3
+"""Fault injection against the real pendulum-lli (issue 8). One scenario per ctest:
+
+  sigkill-agent   the controller is SIGKILLed mid-episode: 0 V within watchdog.ticks periods of its
+                  last command, the lease freed by the disconnect within 20 periods (1 s)
+  sigstop-agent   the controller is frozen with its connection open: the watchdog zeroes the motor
+                  within watchdog.ticks periods, the lease times out within lease.timeout_ms +
+                  20 periods; resumed, the agent is told clearly that it lost the lease
+  daemon-restart  the daemon is SIGKILLed mid-episode: the client reports TIMEOUT naming the
+                  daemon, a step after the restart is refused (no silent half episode), and
+                  reconnect() + reset carry on
+  flood           a second client floods the control socket (~100k requests/s): the controller's
+                  real-time steps are still answered at the next tick (>= 90 % of steps, none
+                  later than 6 periods; overruns of a loaded machine count against us)
+  fast-client     a controller sends 10 commands per period: the latest wins, the replaced ones
+                  are counted (Stats.commands_superseded), all are answered, none overloaded
+
+    PYTHONPATH=build/python:proto/python:tests/reliability PENDULUM_LLI_BIN=build/bin/pendulum-lli \\
+        /usr/bin/python3 tests/reliability/fault_injection.py sigkill-agent
+"""
+import os
+import signal
+import statistics
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness as h  # noqa: E402
+import pendulum_lli as lli  # noqa: E402
+
+WATCHDOG = 2
+RT = ["twin.action_delay_s=0", f"watchdog.ticks={WATCHDOG}", "log.stats_interval_s=0"]
+
+
+def steady_agent(daemon, ticks):
+    agent = h.run_agent(daemon.control, "steady")
+    lines = h.Lines(agent)
+    lines.wait_count(ticks, 30)
+    return agent, lines
+
+
+def sigkill_agent():
+    d = h.Daemon(h.SIM_RT, RT + ["lease.timeout_ms=30000"])  # only the disconnect can free it fast
+    rec = h.Recorder(d.telemetry)
+    agent, lines = steady_agent(d, 40)
+    agent.kill()
+    agent.wait()
+    last_reply = int(lines.lines[-1].split()[0])
+    rec.wait_for(lambda s: s[0] > last_reply and not s[2], 10, "the lease freed after the kill")
+    time.sleep(0.5)
+    samples = rec.stop()
+    h.check_watchdog(samples, WATCHDOG)
+    last_volts = max(s[0] for s in samples if s[1] != 0.0)
+    freed = min(s[0] for s in samples if s[0] > last_reply and not s[2])
+    h.check(last_volts <= last_reply + WATCHDOG,
+            f"0 V from period {last_volts + 1}, within {WATCHDOG} periods of the agent's last "
+            f"answered step ({last_reply})")
+    h.check(freed - last_reply <= 20,
+            f"lease freed by the disconnect {freed - last_reply} periods after the last answered step (bound 20)")
+    h.check(all(s[1] == 0.0 for s in samples if s[0] >= freed), "0 V on every period after that")
+    with lli.Client(d.control, name="next-agent") as c:
+        c.reset()
+        st = c.stats()
+        h.check(st.leases_lost == 1 and st.leases_granted == 2, "a new controller takes the lease at once")
+    h.check(d.stop() == 0, "the daemon stops cleanly")
+
+
+def sigstop_agent():
+    lease_ms = 1000
+    d = h.Daemon(h.SIM_RT, RT + [f"lease.timeout_ms={lease_ms}"])
+    rec = h.Recorder(d.telemetry)
+    agent, lines = steady_agent(d, 40)
+    agent.send_signal(signal.SIGSTOP)
+    time.sleep(0.2)
+    last_reply = int(lines.lines[-1].split()[0])
+    rec.wait_for(lambda s: s[0] > last_reply and not s[2], 15, "the lease freed while the agent is frozen")
+    samples = rec.stop()
+    agent.send_signal(signal.SIGCONT)
+    h.check_watchdog(samples, WATCHDOG)
+    last_volts = max(s[0] for s in samples if s[1] != 0.0)
+    h.check(last_volts <= last_reply + WATCHDOG,
+            f"0 V from period {last_volts + 1}, within {WATCHDOG} periods of the last answered step")
+    fired = [s for s in samples if s[0] > last_volts and s[3] and s[2]]
+    h.check(fired, "the watchdog, not the lease, stopped the motor (watchdog_fired while the lease is held)")
+    freed = min(s[0] for s in samples if s[0] > last_reply and not s[2])
+    bound = lease_ms // 50 + 20
+    h.check(freed - last_reply <= bound,
+            f"lease timed out {freed - last_reply} periods after the last step (bound {bound})")
+    try:
+        agent.wait(15)
+    except Exception:
+        agent.kill()
+        raise h.Failure("the resumed agent did not stop on its own")
+    time.sleep(0.2)
+    h.check(agent.returncode == 3 and lines.lines[-1] == "ERROR ERROR_CODE_NOT_LEASE_HOLDER",
+            f"resumed, the agent is told it lost the lease ({lines.lines[-1]!r})")
+    h.check(d.stop() == 0, "the daemon stops cleanly")
+
+
+def daemon_restart():
+    port, tport = h.free_port(), h.free_port()
+    ends = dict(control=f"tcp://127.0.0.1:{port}", telemetry=f"tcp://127.0.0.1:{tport}")
+    d = h.Daemon(h.SIM, **ends)
+    c = lli.Client(d.control, timeout_ms=500, name="restart-agent")
+    stale = lli.Client(d.control, timeout_ms=500, name="never-reconnects")
+    c.reset()
+    for k in range(50):
+        o = c.step(action_index=k % 3)
+    h.check(o.sequence == 49, "50 lockstep steps before the crash")
+    stale.observe()
+    d.kill()
+    try:
+        c.step(action_index=2)
+        raise h.Failure("a step to a dead daemon returned an observation")
+    except lli.LliError as e:
+        h.check(e.code_name == "TIMEOUT" and "is the daemon running" in str(e),
+                f"the client reports the loss clearly: {e}")
+    d2 = h.Daemon(h.SIM, workdir=d.workdir, **ends)
+    try:
+        o = stale.step(action_index=2)
+        raise h.Failure(f"after the restart a step without reset was applied: {o}")
+    except lli.LliError as e:
+        h.check(e.code_name in ("ERROR_CODE_NOT_LEASE_HOLDER", "TIMEOUT"),
+                f"after the restart a step without reset is refused ({e.code_name}): no half episode goes on")
+    c.reconnect()
+    o = c.reset()
+    h.check(o.sequence == 0 and o.state.x == 0.0, "after reconnect() a reset starts a fresh episode")
+    for k in range(10):
+        o = c.step(action_index=2)
+    h.check(o.sequence == 9 and o.applied_voltage == 12.0, "and steps are applied again")
+    c.close()
+    stale.close()
+    h.check(d2.stop() == 0, "the restarted daemon stops cleanly")
+
+
+def step_delays(lines):
+    seqs = [int(line.split()[0]) for line in lines if line[0].isdigit()]
+    lat = [int(line.split()[1]) for line in lines if line[0].isdigit()]
+    return [b - a for a, b in zip(seqs, seqs[1:])], lat[1:]
+
+
+def flood():
+    d = h.Daemon(h.SIM_RT, RT)
+    agent, lines = steady_agent(d, 1)
+    lines.wait_count(61, 30)
+    n_base = len(lines.lines)
+    flooder = h.run_agent(d.control, "flood", "6")
+    flood_lines = h.Lines(flooder)
+    flooder.wait(30)
+    n_end = len(lines.lines)
+    agent.kill()
+    agent.wait()
+    time.sleep(0.1)
+    sent, received = map(int, flood_lines.lines[-1].split()[1:])
+    base, base_lat = step_delays(lines.lines[1:n_base])
+    during, lat = step_delays(lines.lines[n_base + 2:n_end - 1])
+    with lli.Client(d.control) as c:
+        st = c.stats()
+    rate = received / 6.0
+    print(f"  flood: {received} requests answered in 6 s ({rate:.0f}/s); controller steps: "
+          f"baseline {len(base)} (periods/step: max {max(base)}), under flood {len(during)} "
+          f"(max {max(during)}, {sum(x == 1 for x in during)} at the next tick); step latency "
+          f"median {statistics.median(base_lat) / 1000:.1f} / {statistics.median(lat) / 1000:.1f} ms, "
+          f"p99 {sorted(base_lat)[int(0.99 * len(base_lat))] / 1000:.1f} / "
+          f"{sorted(lat)[int(0.99 * len(lat))] / 1000:.1f} ms (baseline / flood); overruns {st.overruns}")
+    h.check(rate >= 1000, f"the flood was real: {rate:.0f} requests/s answered")
+    h.check(len(during) >= 60, f"the controller kept stepping during the flood ({len(during)} steps)")
+    on_time = sum(x == 1 for x in during) / len(during)
+    h.check(on_time >= 0.90, f"{100 * on_time:.1f} % of the controller's steps answered at the next tick (bound 90 %)")
+    h.check(max(during) <= 6, f"no step answered later than 6 periods (worst {max(during)})")
+    h.check(d.stop() == 0, "the daemon stops cleanly")
+
+
+def fast_client():
+    import zmq
+    from pendulum.v1 import lli_pb2
+    d = h.Daemon(h.SIM_RT, RT)
+    obs = lli.Observer(d.telemetry)
+    s = zmq.Context.instance().socket(zmq.DEALER)
+    s.setsockopt(zmq.LINGER, 0)
+    s.connect(d.control)
+    rid = 1
+
+    def send(fill):
+        nonlocal rid
+        e = lli_pb2.Envelope(protocol_version=1, request_id=rid)
+        rid += 1
+        fill(e)
+        s.send(e.SerializeToString())
+
+    send(lambda e: e.reset.from_rest.SetInParent())
+    if not s.poll(5000):
+        raise h.Failure("no reply to reset")
+    s.recv()
+    commanded, periods, replies, overloaded = set(), 40, 0, 0
+    applied = []
+    while obs.next(0) is not None:  # samples queued since we subscribed: not "a tick just happened"
+        pass
+    for p in range(periods):
+        o = obs.next(2000)  # a tick just happened: send 10 commands within this period
+        if o is None:
+            raise h.Failure("no telemetry")
+        applied.append(o.applied_voltage)
+        for k in range(10):
+            v = round(-4.5 + k + 0.01 * p, 3)
+            commanded.add(v)
+            send(lambda e, v=v: setattr(e.step, "voltage", v))
+        while s.poll(0):
+            r = lli_pb2.Envelope()
+            r.ParseFromString(s.recv())
+            replies += 1
+            overloaded += r.HasField("error") and r.error.code == lli_pb2.ERROR_CODE_OVERLOADED
+    deadline = time.monotonic() + 5
+    while replies < 10 * periods and time.monotonic() < deadline:
+        if s.poll(200):
+            r = lli_pb2.Envelope()
+            r.ParseFromString(s.recv())
+            replies += 1
+            overloaded += r.HasField("error") and r.error.code == lli_pb2.ERROR_CODE_OVERLOADED
+    with lli.Client(d.control) as c:
+        st = c.stats()
+    print(f"  fast client: {10 * periods} commands in {periods} periods, {st.commands_superseded} "
+          f"superseded, {replies} replies, {overloaded} overloaded")
+    h.check(replies == 10 * periods, "every command was answered")
+    h.check(overloaded == 0, "none refused as overloaded (10 per period < max_pending_steps 16)")
+    h.check(st.commands_superseded >= 8 * periods,
+            f"replaced commands counted: {st.commands_superseded} >= {8 * periods}")
+    h.check(all(v == 0.0 or v in commanded for v in applied), "only commanded voltages were applied")
+    latest = sum(v == round(4.5 + 0.01 * (p - 1), 3) for p, v in enumerate(applied) if p > 0)
+    h.check(latest >= 0.8 * (periods - 1),
+            f"the latest command of a period is the one applied ({latest} of {periods - 1} periods)")
+    s.close(0)
+    obs.close()
+    h.check(d.stop() == 0, "the daemon stops cleanly")
+
+
+SCENARIOS = {"sigkill-agent": sigkill_agent, "sigstop-agent": sigstop_agent,
+             "daemon-restart": daemon_restart, "flood": flood, "fast-client": fast_client}
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2 or sys.argv[1] not in SCENARIOS:
+        sys.exit(f"usage: fault_injection.py {{{'|'.join(SCENARIOS)}}}")
+    print(f"fault injection: {sys.argv[1]}")
+    try:
+        SCENARIOS[sys.argv[1]]()
+    except h.Failure as e:
+        print(f"FAILED: {e}")
+        sys.exit(1)
+    print("passed")
