@@ -10,7 +10,7 @@
 
 using namespace pendulum::lli::hw;
 
-TEST_CASE("legacy PWM commands: integers and decimals parse; garbage does not", "[legacy]") {
+TEST_CASE("legacy PWM commands: integers and decimals parse - garbage does not", "[legacy]") {
   CHECK(parse_legacy_pwm("120") == 120);
   CHECK(parse_legacy_pwm("  -255\n") == -255);
   CHECK(parse_legacy_pwm("+17") == 17);

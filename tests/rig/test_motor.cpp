@@ -32,7 +32,7 @@ TEST_CASE("voltage to duty: saturation is visible in the applied voltage", "[mot
   CHECK(voltage_to_duty(c, std::nan("")).duty == 0.0);
 }
 
-TEST_CASE("motor driver: enable low first on disable; 0 V while disabled", "[motor]") {
+TEST_CASE("motor driver: enable low first on disable - 0 V while disabled", "[motor]") {
   IoJournal j;
   FakeDigitalOut enable("enable", true, &j), dir("dir", false, &j);
   FakePwm pwm(&j);

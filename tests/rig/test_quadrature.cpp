@@ -42,7 +42,7 @@ TEST_CASE("illegal two-bit jumps are counted and do not move the count", "[quadr
   }
 }
 
-TEST_CASE("edges: per-line events decode; a repeated level is a lost edge", "[quadrature]") {
+TEST_CASE("edges: per-line events decode - a repeated level is a lost edge", "[quadrature]") {
   QuadratureDecoder d(0);
   // Forward: A up, B up, A down, B down.
   d.on_edge(0, true);

@@ -72,7 +72,7 @@ TEST_CASE("the voltage applied is reported and reaches the motor", "[rig]") {
   CHECK(rig->applied_voltage() == Approx(-(255.0 - 13.0) / 255.0 * 12.0));
 }
 
-TEST_CASE("soft limit zeroes outward commands; the cart stops before the hard limit", "[rig]") {
+TEST_CASE("soft limit zeroes outward commands - the cart stops before the hard limit", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   REQUIRE(rig->activate().ok());
@@ -88,7 +88,7 @@ TEST_CASE("soft limit zeroes outward commands; the cart stops before the hard li
   CHECK(rig->applied_voltage() == Approx(-3.0));
 }
 
-TEST_CASE("hard limit: latched FAULT, enable low, state still published; cleared by re-homing", "[rig]") {
+TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleared by re-homing", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.soft_margin = 0.0;  // let the command through so the hard limit is reached
   auto rig = rigtest::make(c);
@@ -218,7 +218,7 @@ TEST_CASE("lost edges are reported, and fault when configured to", "[rig]") {
   CHECK_THAT(rig->fault_reason(), Catch::Contains("encoder"));
 }
 
-TEST_CASE("filter: raw and filtered both available; published per config", "[rig]") {
+TEST_CASE("filter: raw and filtered both available - published per config", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.dt = 0.02;  // the original rig's 50 Hz loop, where the 12.5 Hz cut-off is valid
   c.filter.enabled = true;

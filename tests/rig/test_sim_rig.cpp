@@ -89,7 +89,7 @@ TEST_CASE("simulated rig: lost edges are noticed by the decoder", "[simrig]") {
   CHECK_FALSE(pend.read().healthy());
 }
 
-TEST_CASE("simulated rig: switches close at their positions; the end stop halts the cart", "[simrig]") {
+TEST_CASE("simulated rig: switches close at their positions - the end stop halts the cart", "[simrig]") {
   SimRigConfig c;
   c.start = State{0.40, 0.0, 0.0, 0.0};
   SimRig rig(c);
