@@ -1,0 +1,22 @@
+# Issue 8: CURVE between processes (Catch2), fault injection against the real daemon and
+# "no lost work" against the agents' CLIs (Python scripts). Every test has a wall-clock TIMEOUT;
+# the bounds they check are in control periods (telemetry sequence numbers), not wall time.
+add_executable(test_reliability_curve test_curve.cpp)
+target_include_directories(test_reliability_curve PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../lli)
+target_link_libraries(test_reliability_curve PRIVATE pendulum::env Catch2::Catch2WithMain)
+target_compile_definitions(test_reliability_curve PRIVATE
+  PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}" PENDULUM_LLI_BIN="$<TARGET_FILE:pendulum-lli>")
+add_dependencies(test_reliability_curve pendulum-lli)
+catch_discover_tests(test_reliability_curve TEST_PREFIX "reliability: "
+                     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
+
+set(PENDULUM_RELIABILITY_ENV
+  "PYTHONPATH=${PENDULUM_PYTHON_PROTO_DIR}:${PENDULUM_SOURCE_ROOT}/proto/python:${CMAKE_CURRENT_SOURCE_DIR}"
+  "PENDULUM_SOURCE_ROOT=${PENDULUM_SOURCE_ROOT}"
+  "PENDULUM_LLI_BIN=$<TARGET_FILE:pendulum-lli>")
+foreach(scenario sigkill-agent sigstop-agent daemon-restart flood fast-client)
+  add_test(NAME "reliability: fault injection: ${scenario}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection.py ${scenario})
+  set_tests_properties("reliability: fault injection: ${scenario}" PROPERTIES
+    ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 90 RESOURCE_LOCK pendulum-realtime)
+endforeach()
