@@ -25,8 +25,10 @@ qlearning:
   limits: {xdot: 1.0, cos_theta: 1.0, sin_theta: 1.0, thetadot: 12.0}   # x: task.x_max
   alpha: 0.1
   gamma: 0.99
-  episodes: 3000000      # sets the epsilon schedule's d = episodes / 10
-  total_steps: 0           # 0: no cap
+  # Planned episodes: they set the epsilon schedule (d = episodes / 10) and so the run's length.
+  # 2e5 episodes are 8.4e7 steps (about 5 s); 2e6 are 6.9e8, 1.3e7 are 4.2e9 (docs/results/qlearning).
+  episodes: 200000
+  total_steps: 0         # a cap, checked at episode ends (0: none)
   epsilon_min: 0.1
   epsilon_decay_fraction: 0.1
   bootstrap_terminal: true   # as the authors' code: terminal transitions bootstrap too

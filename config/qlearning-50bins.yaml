@@ -24,8 +24,10 @@ qlearning:
   limits: {xdot: 1.0, cos_theta: 1.0, sin_theta: 1.0, thetadot: 12.0}   # x: task.x_max
   alpha: 0.1
   gamma: 0.95            # the paper's value for the fine grid
-  episodes: 1000000
-  total_steps: 0
+  # Planned episodes (epsilon schedule d = episodes / 10): 1e5 episodes are about 7e7 steps, some
+  # 6 min of one core for the full model; the paper's 5.6e9 steps would take about 8 hours.
+  episodes: 100000
+  total_steps: 0         # a cap, checked at episode ends (0: none)
   epsilon_min: 0.1
   epsilon_decay_fraction: 0.1
   bootstrap_terminal: true
