@@ -59,9 +59,6 @@ class Job:
     def name(self) -> str:
         return self.value.slug + ("" if self.seed is None else f"/seed{self.seed}")
 
-    def is_complete(self) -> bool:
-        return (self.run_dir / "summary.json").is_file()
-
     def shell_line(self) -> str:
         """One self-contained shell line: skip when complete, keep a partial folder aside."""
         r = shlex.quote(str(self.run_dir))
