@@ -178,6 +178,8 @@ TrainResult train(const TrainOptions& opt) {
     fs::resize_file(learning_csv, n.learning_csv_bytes());
     fs::resize_file(inference_csv, n.inference_csv_bytes());
     fs::remove(dir / "summary.json");
+    // --set on a resume (e.g. more total_timesteps) is part of the run from here on.
+    agents::write_file_atomically(dir / "config.yaml", rc.yaml + "\n");
   }
   std::ofstream learning(learning_csv, std::ios::app), inference(inference_csv, std::ios::app);
   if (!learning || !inference) throw std::runtime_error(dir.string() + ": cannot append to the CSV files");
