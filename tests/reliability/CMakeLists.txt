@@ -20,3 +20,18 @@ foreach(scenario sigkill-agent sigstop-agent daemon-restart flood fast-client)
   set_tests_properties("reliability: fault injection: ${scenario}" PROPERTIES
     ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 90 RESOURCE_LOCK pendulum-realtime)
 endforeach()
+
+# No lost work, against the agents' CLIs (built by agents/qlearn and agents/dqn).
+foreach(agent qlearn dqn)
+  if(NOT TARGET pendulum-${agent})
+    continue()
+  endif()
+  foreach(scenario kill-resume full-disk read-only daemon-lost)
+    set(name "reliability: no lost work: ${agent} ${scenario}")
+    add_test(NAME "${name}"
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/no_lost_work.py ${scenario} ${agent})
+    set_tests_properties("${name}" PROPERTIES
+      ENVIRONMENT "${PENDULUM_RELIABILITY_ENV};PENDULUM_BIN_DIR=$<TARGET_FILE_DIR:pendulum-${agent}>"
+      TIMEOUT 300 SKIP_RETURN_CODE 77)
+  endforeach()
+endforeach()
