@@ -24,6 +24,12 @@ soft_limit_m: 0.4
 log:
   level: info             # trace | debug | info | warn | error | critical | off
   stats_interval_s: 10    # periodic statistics (0: off)
+security:
+  curve: false            # true: CURVE encryption + authentication on both sockets (ZAP allow-lists)
+  # server_key_file: keys/server.key          # pendulum-lli keygen keys/server (relative to this file)
+  # controller_keys_file: keys/controllers.txt  # "<Z85 public key> name" per line: may take the lease
+  # observer_keys_file: keys/observers.txt      # may only observe (Reset/Step: PERMISSION_DENIED)
+  allow_insecure_network: false  # plain TCP on a non-loopback address is refused unless true
 realtime:
   priority: 0             # SCHED_FIFO priority (0: normal scheduling)
   lock_memory: false
