@@ -17,9 +17,10 @@ namespace {
 constexpr std::int64_t kDt = 50'000'000;
 
 struct Client {
+  Client(Daemon& d, std::string p, Access a = Access::control) : daemon(d), peer(std::move(p)), access(a) {}
   Daemon& daemon;
   std::string peer;
-  Access access = Access::control;
+  Access access;
   std::uint64_t id = 1;
   std::string reply;
   // The decoded reply, or an empty Envelope when it is deferred to the next tick.
