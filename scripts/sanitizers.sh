@@ -24,4 +24,4 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stac
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 echo "sanitizers.sh: ASan + UBSan tests in $build" >&2
 ctest --output-on-failure -j"$jobs" --timeout 300 \
-  -R '^(sim: |lli: |reliability: CURVE|reliability: fault injection)' "$@"
+  -R '^(sim:|lli:|reliability:)' -E 'no lost work' "$@"

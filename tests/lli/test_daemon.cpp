@@ -100,7 +100,7 @@ TEST_CASE("lockstep steps through the daemon equal sim::TwinPlant bit for bit", 
   }
 }
 
-TEST_CASE("the lease: one controller, others busy but may observe; release and disconnect end it",
+TEST_CASE("the lease: one controller, others busy but may observe, and release and disconnect end it",
           "[daemon][lease]") {
   Harness h;
   CHECK(h.error_of(h.step(0, 2)) == v1::ERROR_CODE_NOT_LEASE_HOLDER);
@@ -236,7 +236,7 @@ TEST_CASE("soft limit: beyond it outward commands are zeroed, inward ones pass",
   CHECK(h.step(0, 2).observation().applied_voltage() == 12.0);
 }
 
-TEST_CASE("real time: a command applies from the next tick; the watchdog zeroes it after "
+TEST_CASE("real time: a command applies from the next tick and the watchdog zeroes it after "
           "watchdog_ticks ticks (injected clock)", "[daemon][watchdog]") {
   const std::uint32_t ticks = GENERATE(1u, 2u, 5u);
   DaemonConfig c;
@@ -289,7 +289,7 @@ TEST_CASE("real time: a command applies from the next tick; the watchdog zeroes 
   CHECK_FALSE(h.daemon.last_observation().flags.watchdog_fired);
 }
 
-TEST_CASE("real time: missed periods count towards the watchdog; the lease timeout zeroes the "
+TEST_CASE("real time: missed periods count towards the watchdog and the lease timeout zeroes the "
           "motor", "[daemon][watchdog]") {
   DaemonConfig c;
   c.mode = Mode::real_time;

@@ -66,7 +66,7 @@ std::pair<int, std::string> run_refused(const std::string& args, int seconds = 2
 
 }  // namespace
 
-TEST_CASE("CURVE: an allowed controller key drives the twin; observers see the telemetry",
+TEST_CASE("CURVE: an allowed controller key drives the twin and observers see the telemetry",
           "[curve]") {
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
@@ -155,7 +155,7 @@ TEST_CASE("CURVE: agents pick the keys up from PENDULUM_LLI_SERVER_KEY / PENDULU
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("plain TCP listens only on loopback unless allow_insecure_network; bad key files are refused",
+TEST_CASE("plain TCP listens only on loopback unless allow_insecure_network, and bad key files are refused",
           "[curve]") {
   // "lo" is an interface name, so the rule (which reads the address) treats it as non-loopback
   // while the socket, if bound, would still only be reachable from this machine.
