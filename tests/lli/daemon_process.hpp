@@ -28,6 +28,11 @@ class DaemonProcess {
                                   "--log-level", "warn"};
     if (transport == "tcp") {
       args.insert(args.end(), {"--control", "tcp://127.0.0.1:*", "--telemetry", "tcp://127.0.0.1:*"});
+    } else if (transport.rfind("tcp://127.0.0.1:", 0) == 0) {
+      // A fixed port (restart tests): telemetry on the next port.
+      const int port = std::stoi(transport.substr(16));
+      args.insert(args.end(), {"--control", transport, "--telemetry",
+                               "tcp://127.0.0.1:" + std::to_string(port + 1)});
     } else {
       const std::string base = "ipc://" + (dir / ("pendulum-lli-test-" + tag)).string();
       args.insert(args.end(), {"--control", base + "-control", "--telemetry", base + "-telemetry"});

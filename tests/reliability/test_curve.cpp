@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <zmq.hpp>
+
 #include "daemon_process.hpp"
 #include "pendulum/env/lli_client.hpp"
 #include "pendulum/env/make_environment.hpp"
@@ -185,4 +187,59 @@ TEST_CASE("plain TCP listens only on loopback unless allow_insecure_network, and
   CHECK(rc == 124);  // still serving when timeout(1) stopped it
   CHECK_THAT(out, Catch::Contains("INSECURE") && Catch::Contains("tcp://lo:"));
   CHECK_THAT(Keys::read(ready), Catch::Contains("control_endpoint=tcp://127.0.0.1:"));
+}
+
+namespace {
+int free_port_pair() {
+  // Two consecutive free ports on loopback, found by binding port 0.
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    zmq::context_t ctx(1);
+    zmq::socket_t a(ctx, zmq::socket_type::pair), b(ctx, zmq::socket_type::pair);
+    a.set(zmq::sockopt::linger, 0);
+    b.set(zmq::sockopt::linger, 0);
+    a.bind("tcp://127.0.0.1:*");
+    const std::string ep = a.get(zmq::sockopt::last_endpoint);
+    const int port = std::stoi(ep.substr(ep.rfind(':') + 1));
+    try {
+      b.bind("tcp://127.0.0.1:" + std::to_string(port + 1));
+      return port;
+    } catch (const zmq::error_t&) {
+    }
+  }
+  throw std::runtime_error("no two consecutive free ports");
+}
+}  // namespace
+
+TEST_CASE("the C++ client reports a dead daemon as TIMEOUT, and after a restart reconnect() and a "
+          "reset carry on", "[restart]") {
+  const int port = free_port_pair();
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(port);
+  auto daemon = std::make_unique<DaemonProcess>(kSim, std::vector<std::string>{}, endpoint);
+  env::LliClient c(daemon->control, 500, "restart", env::CurveKeys{});
+  c.reset_from_rest();
+  for (int k = 0; k < 20; ++k) c.step(2);
+  CHECK(c.holds_lease());
+  daemon.reset();  // SIGKILL
+  try {
+    c.step(2);
+    FAIL("a dead daemon answered");
+  } catch (const env::LliError& e) {
+    CHECK(e.code_name() == "TIMEOUT");
+    CHECK_THAT(e.what(), Catch::Contains(endpoint) && Catch::Contains("is the daemon running"));
+  }
+  daemon = std::make_unique<DaemonProcess>(kSim, std::vector<std::string>{}, endpoint);
+  c.reconnect();
+  CHECK_FALSE(c.holds_lease());
+  // The new daemon knows nothing of the old episode: stepping on would be refused ...
+  try {
+    c.step(2);
+    FAIL("a step without reset was applied after the restart");
+  } catch (const env::LliError& e) {
+    CHECK(e.code_name() == "ERROR_CODE_NOT_LEASE_HOLDER");
+  }
+  // ... a reset starts a fresh one.
+  const auto o = c.reset_from_rest();
+  CHECK(o.sequence == 0);
+  CHECK(c.step(2).applied_voltage == 12.0);
+  CHECK(daemon->stop() == 0);
 }
