@@ -21,9 +21,9 @@ double DqnConfig::epsilon(std::int64_t step) const {
 int DqnConfig::resolved_threads() const {
   if (threads > 0) return threads;
   const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
-  // Measured (agents/dqn/README.md): two shards beat one from batch 64 on; below, a half batch
-  // is too small a GEMM to pay for the hand-off.
-  return batch_size >= 64 ? std::min(2, hw) : 1;
+  // Measured (agents/dqn/README.md): two shards pay at batch 1024 on free cores; at batch 64 the
+  // measurements disagreed with each other, so small batches keep one thread.
+  return batch_size >= 256 ? std::min(2, hw) : 1;
 }
 
 std::vector<double> EvalConfig::theta0_rad() const {

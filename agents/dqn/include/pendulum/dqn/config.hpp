@@ -38,7 +38,7 @@ struct DqnConfig {
   // The paper's SB3 version stored episodes ended by the 800-step limit as terminal (no bootstrap).
   bool time_limit_as_terminal = true;
   std::int64_t total_timesteps = 150000;
-  int threads = 0;                          // 0 = auto (2 shards for batches >= 64, else 1)
+  int threads = 0;                          // 0 = auto (2 shards for batches >= 256, else 1)
   // Cache the target network's Q(s') per replay slot between target copies (exact; tau = 1 only).
   bool target_cache = true;
   // last.pb is rewritten at the first episode end after every this many steps (and at the end).
