@@ -2,8 +2,9 @@
 # Fuzzes the daemon's message handling (lli/fuzz) under ASan + UBSan + LSan for a bounded time.
 #   scripts/fuzz.sh [SECONDS] [libFuzzer flags...]     default 60 s; e.g. scripts/fuzz.sh 0 -runs=10000000
 # Builds in ${PENDULUM_FUZZ_BUILD_DIR:-build-fuzz} with clang; keeps the grown corpus there
-# (corpus/), seeds it from pendulum-lli-fuzz-corpus and lli/fuzz/regressions/ (past findings). Exits non-zero on any crash, leak,
-# sanitizer report or safety-rule violation; the reproducer is left in artifacts/.
+# (corpus/), seeds it from pendulum-lli-fuzz-corpus and lli/fuzz/regressions/ (past findings).
+# Exits non-zero on any crash, leak, sanitizer report, timeout or safety-rule violation; the
+# reproducer is left in artifacts/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${PENDULUM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
@@ -28,7 +29,8 @@ rm -f "$build"/artifacts/*
 log="$build/fuzz.log"
 time_flag=()
 [ "$seconds" != 0 ] && time_flag=(-max_total_time="$seconds")
-echo "fuzz.sh: fuzzing pendulum-lli's message handling ${seconds:+for ${seconds} s }(log: $log)" >&2
+span="for $seconds s"; [ "$seconds" = 0 ] && span="until the given limit"
+echo "fuzz.sh: fuzzing pendulum-lli's message handling $span (log: $log)" >&2
 set +e
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
