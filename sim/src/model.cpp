@@ -78,8 +78,9 @@ Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_
 }
 
 State Simulator::step(const State& s, double voltage, double force_noise, StepStats* stats) const {
-  if (!std::isfinite(s.x) || !std::isfinite(s.xdot) || !std::isfinite(s.theta) ||
-      !std::isfinite(s.thetadot) || !std::isfinite(voltage) || !std::isfinite(force_noise))
+  // One test for all six: a NaN or an infinity makes the sum non-finite (so does a sum that
+  // overflows, which only a state far outside any physical range can reach: refused as well).
+  if (!std::isfinite(s.x + s.xdot + s.theta + s.thetadot + voltage + force_noise))
     throw std::invalid_argument("Simulator::step: state, voltage and noise must be finite");
   State next = p_.model == ModelKind::full ? step_full(s, voltage, force_noise, stats)
                                            : step_basic(s, voltage, force_noise);
