@@ -10,10 +10,11 @@
                   daemon, a step after the restart is refused (no silent half episode), and
                   reconnect() + reset carry on
   flood           a second client floods the control socket (~100k requests/s): the controller's
-                  real-time steps are still answered at the next tick (>= 90 % of steps, none
-                  later than 6 periods; overruns of a loaded machine count against us)
-  fast-client     a controller sends 10 commands per period: the latest wins, the replaced ones
-                  are counted (Stats.commands_superseded), all are answered, none overloaded
+                  real-time steps are still answered by the first tick after they were sent
+                  (>= 95 % of steps, none later than the 3rd), judged by the daemon's tick times
+  fast-client     a controller sends 10 commands per period: at every tick the latest one wins,
+                  the replaced ones are counted exactly (Stats.commands_superseded), all are
+                  answered, none overloaded
 
     PYTHONPATH=build/python:proto/python:tests/reliability PENDULUM_LLI_BIN=build/bin/pendulum-lli \\
         /usr/bin/python3 tests/reliability/fault_injection.py sigkill-agent
@@ -133,14 +134,29 @@ def daemon_restart():
     h.check(d2.stop() == 0, "the restarted daemon stops cleanly")
 
 
-def step_delays(lines):
-    seqs = [int(line.split()[0]) for line in lines if line[0].isdigit()]
-    lat = [int(line.split()[1]) for line in lines if line[0].isdigit()]
-    return [b - a for a, b in zip(seqs, seqs[1:])], lat[1:]
+def step_delays(lines, ticks):
+    """For each step, the ticks the daemon ran after the step was sent until the one that answered
+    it: 1 = answered at the first tick after it was sent. Measured against the daemon's own tick
+    timestamps (telemetry, CLOCK_MONOTONIC like the agent's send time), so an agent that was itself
+    late, or a period skipped by an overrun, is not blamed on the flood; a tick within 2 ms of the
+    send counts as already gone (the message was still on its way). Also latencies (us)."""
+    import bisect
+    times = [t for _, t in ticks]
+    at = dict(ticks)
+    delays, lat = [], []
+    for line in lines:
+        seq, latency, sent = map(int, line.split())
+        if seq not in at:
+            continue  # its telemetry sample was lost: no timestamp to judge by
+        first = bisect.bisect_right(times, sent + 2_000_000)
+        delays.append(max(1, bisect.bisect_right(times, at[seq]) - first))
+        lat.append(latency)
+    return delays, lat
 
 
 def flood():
     d = h.Daemon(h.SIM_RT, RT)
+    rec = h.Recorder(d.telemetry)
     agent, lines = steady_agent(d, 1)
     lines.wait_count(61, 30)
     n_base = len(lines.lines)
@@ -151,27 +167,29 @@ def flood():
     agent.kill()
     agent.wait()
     time.sleep(0.1)
+    ticks = [(s[0], s[4]) for s in rec.stop()]
     sent, received = map(int, flood_lines.lines[-1].split()[1:])
-    base, base_lat = step_delays(lines.lines[1:n_base])
-    during, lat = step_delays(lines.lines[n_base + 2:n_end - 1])
+    base, base_lat = step_delays(lines.lines[1:n_base], ticks)
+    during, lat = step_delays(lines.lines[n_base + 2:n_end - 1], ticks)
     with lli.Client(d.control) as c:
         st = c.stats()
     rate = received / 6.0
     print(f"  flood: {received} requests answered in 6 s ({rate:.0f}/s); controller steps: "
-          f"baseline {len(base)} (periods/step: max {max(base)}), under flood {len(during)} "
-          f"(max {max(during)}, {sum(x == 1 for x in during)} at the next tick); step latency "
-          f"median {statistics.median(base_lat) / 1000:.1f} / {statistics.median(lat) / 1000:.1f} ms, "
-          f"p99 {sorted(base_lat)[int(0.99 * len(base_lat))] / 1000:.1f} / "
+          f"baseline {len(base)} (ticks/step max {max(base)}), under flood {len(during)} "
+          f"(ticks/step max {max(during)}, {sum(x == 1 for x in during)} at the next tick); step latency median {statistics.median(base_lat) / 1000:.1f} / "
+          f"{statistics.median(lat) / 1000:.1f} ms, p99 {sorted(base_lat)[int(0.99 * len(base_lat))] / 1000:.1f} / "
           f"{sorted(lat)[int(0.99 * len(lat))] / 1000:.1f} ms (baseline / flood); overruns {st.overruns}")
     h.check(rate >= 1000, f"the flood was real: {rate:.0f} requests/s answered")
     h.check(len(during) >= 60, f"the controller kept stepping during the flood ({len(during)} steps)")
     on_time = sum(x == 1 for x in during) / len(during)
-    h.check(on_time >= 0.90, f"{100 * on_time:.1f} % of the controller's steps answered at the next tick (bound 90 %)")
-    h.check(max(during) <= 6, f"no step answered later than 6 periods (worst {max(during)})")
+    h.check(on_time >= 0.95, f"{100 * on_time:.1f} % of the controller's steps answered at the next tick (bound 95 %)")
+    h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
     h.check(d.stop() == 0, "the daemon stops cleanly")
 
 
 def fast_client():
+    """Every assertion here is exact and timing-free: replies tell which tick answered each
+    command, so 'latest wins' and the superseded count are checked per tick, whatever the load."""
     import zmq
     from pendulum.v1 import lli_pb2
     d = h.Daemon(h.SIM_RT, RT)
@@ -180,6 +198,7 @@ def fast_client():
     s.setsockopt(zmq.LINGER, 0)
     s.connect(d.control)
     rid = 1
+    volts, answered, overloaded = {}, {}, 0
 
     def send(fill):
         nonlocal rid
@@ -187,48 +206,56 @@ def fast_client():
         rid += 1
         fill(e)
         s.send(e.SerializeToString())
+        return e.request_id
+
+    def receive(timeout_ms):
+        nonlocal overloaded
+        if not s.poll(timeout_ms):
+            return False
+        r = lli_pb2.Envelope()
+        r.ParseFromString(s.recv())
+        if r.HasField("error"):
+            overloaded += r.error.code == lli_pb2.ERROR_CODE_OVERLOADED
+            answered[r.request_id] = None
+        else:
+            answered[r.request_id] = (r.observation.sequence, r.observation.applied_voltage)
+        return True
 
     send(lambda e: e.reset.from_rest.SetInParent())
-    if not s.poll(5000):
+    if not receive(5000):
         raise h.Failure("no reply to reset")
-    s.recv()
-    commanded, periods, replies, overloaded = set(), 40, 0, 0
-    applied = []
-    while obs.next(0) is not None:  # samples queued since we subscribed: not "a tick just happened"
+    periods = 40
+    while obs.next(0) is not None:  # samples queued since we subscribed
         pass
     for p in range(periods):
-        o = obs.next(2000)  # a tick just happened: send 10 commands within this period
-        if o is None:
+        if obs.next(2000) is None:  # a tick just happened: 10 commands within this period
             raise h.Failure("no telemetry")
-        applied.append(o.applied_voltage)
+        sign = 1 if p % 2 == 0 else -1  # the last of each burst alternates: no drift to the limit
         for k in range(10):
-            v = round(-4.5 + k + 0.01 * p, 3)
-            commanded.add(v)
-            send(lambda e, v=v: setattr(e.step, "voltage", v))
-        while s.poll(0):
-            r = lli_pb2.Envelope()
-            r.ParseFromString(s.recv())
-            replies += 1
-            overloaded += r.HasField("error") and r.error.code == lli_pb2.ERROR_CODE_OVERLOADED
+            v = sign * round(-4.5 + k + 0.01 * p, 3)
+            volts[send(lambda e, v=v: setattr(e.step, "voltage", v))] = v
+        while receive(0):
+            pass
     deadline = time.monotonic() + 5
-    while replies < 10 * periods and time.monotonic() < deadline:
-        if s.poll(200):
-            r = lli_pb2.Envelope()
-            r.ParseFromString(s.recv())
-            replies += 1
-            overloaded += r.HasField("error") and r.error.code == lli_pb2.ERROR_CODE_OVERLOADED
+    while len(answered) < len(volts) + 1 and time.monotonic() < deadline:
+        receive(200)
     with lli.Client(d.control) as c:
         st = c.stats()
-    print(f"  fast client: {10 * periods} commands in {periods} periods, {st.commands_superseded} "
-          f"superseded, {replies} replies, {overloaded} overloaded")
-    h.check(replies == 10 * periods, "every command was answered")
+    ticks = {}
+    for request_id, v in volts.items():
+        a = answered.get(request_id)
+        if a:
+            ticks.setdefault(a[0], []).append((request_id, v, a[1]))
+    superseded = len(volts) - len(ticks)
+    print(f"  fast client: {len(volts)} commands in {periods} periods answered at {len(ticks)} ticks, "
+          f"{st.commands_superseded} superseded, {overloaded} overloaded")
+    h.check(len(answered) == len(volts) + 1, "every command was answered")
     h.check(overloaded == 0, "none refused as overloaded (10 per period < max_pending_steps 16)")
-    h.check(st.commands_superseded >= 8 * periods,
-            f"replaced commands counted: {st.commands_superseded} >= {8 * periods}")
-    h.check(all(v == 0.0 or v in commanded for v in applied), "only commanded voltages were applied")
-    latest = sum(v == round(4.5 + 0.01 * (p - 1), 3) for p, v in enumerate(applied) if p > 0)
-    h.check(latest >= 0.8 * (periods - 1),
-            f"the latest command of a period is the one applied ({latest} of {periods - 1} periods)")
+    h.check(all(max(group)[1] == group[0][2] for group in ticks.values()),
+            "at every tick the latest command received is the one applied")
+    h.check(st.commands_superseded == superseded,
+            f"Stats.commands_superseded = {st.commands_superseded} = commands - ticks answering them")
+    h.check(superseded >= len(volts) // 2, "the client really ran faster than the ticks")
     s.close(0)
     obs.close()
     h.check(d.stop() == 0, "the daemon stops cleanly")

@@ -87,7 +87,8 @@ class Daemon:
 
 
 class Recorder(threading.Thread):
-    """Records every telemetry Observation: (sequence, applied_voltage, lease_held, watchdog)."""
+    """Records every telemetry Observation: (sequence, applied_voltage, lease_held, watchdog,
+    timestamp_ns), the timestamp on CLOCK_MONOTONIC like Python's time.monotonic_ns()."""
 
     def __init__(self, endpoint):
         super().__init__(daemon=True)
@@ -101,7 +102,7 @@ class Recorder(threading.Thread):
             o = self.observer.next(100)
             if o is not None:
                 self.samples.append((o.sequence, o.applied_voltage, o.flags.lease_held,
-                                     o.flags.watchdog_fired))
+                                     o.flags.watchdog_fired, o.timestamp_ns))
 
     def wait_for(self, predicate, timeout_s, what):
         deadline = time.monotonic() + timeout_s
@@ -124,7 +125,7 @@ def watchdog_runs(samples):
     run is one command. A gap in the sequence (a lost sample or an overrun) splits a run: that can
     only make runs look shorter, never longer, so the check below cannot fail spuriously."""
     runs = []
-    for seq, v, _, _ in samples:
+    for seq, v, *_ in samples:
         if v != 0.0 and runs and runs[-1][2] == v and runs[-1][1] == seq - 1:
             runs[-1][1] = seq
         elif v != 0.0:
@@ -182,7 +183,8 @@ class Lines(threading.Thread):
 def agent_main(argv):
     """Agents run as separate processes so that they can be killed and frozen.
       steady ENDPOINT         reset, then one step per tick with voltages that never repeat
-                              consecutively; prints each reply's sequence (and latency in us)
+                              consecutively; prints each reply's sequence, latency (us) and
+                              send time (CLOCK_MONOTONIC ns)
       flood ENDPOINT SECONDS  as many Observe/Stats/garbage requests as it can, 64 in flight
     """
     mode, endpoint = argv[0], argv[1]
@@ -196,7 +198,7 @@ def agent_main(argv):
                 v = (3.0 + (k % 4)) * (1 if k % 2 == 0 else -1)
                 t0 = time.monotonic_ns()
                 o = c.step(voltage=v)
-                print(o.sequence, (time.monotonic_ns() - t0) // 1000, flush=True)
+                print(o.sequence, (time.monotonic_ns() - t0) // 1000, t0, flush=True)
                 k += 1
         except lli.LliError as e:
             print("ERROR", e.code_name, flush=True)
