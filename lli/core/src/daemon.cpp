@@ -484,18 +484,21 @@ bool Daemon::on_step(std::string_view peer, std::uint64_t id, const v1::StepRequ
   o.flags.lease_held = true;
   voltage = limit_command(voltage, o.flags);
   backend_->write(voltage);
+  // What the plant got, after the backend's own dead zone, saturation and limits.
+  double applied = backend_->applied_voltage(voltage);
   sim_time_ns_ += dt_ns_;
   last_sample_ = backend_->read(Tick{sim_time_ns_, sequence_, 1});
   note_fault();
   if (backend_->state() == BackendState::fault) {
     o.flags.fault_latched = true;
     backend_->write(0.0);
+    applied = 0.0;
   }
   ++stats_.ticks;
   o.sequence = sequence_++;
   o.timestamp_ns = sim_time_ns_;
   o.state = last_sample_.state;
-  o.applied_voltage = voltage;
+  o.applied_voltage = applied;
   publish(o);
   serialize_observation(id, reply);
   return true;
@@ -572,7 +575,7 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
   o.sequence = sequence_++;
   o.timestamp_ns = now_ns;
   o.state = last_sample_.state;
-  o.applied_voltage = v;
+  o.applied_voltage = backend_->applied_voltage(v);
   publish(o);
   answer_pending(pending_steps_);
   if (reset_done) answer_pending(pending_reset_);
