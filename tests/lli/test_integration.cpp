@@ -175,7 +175,10 @@ TEST_CASE("random bytes, truncated envelopes, wrong versions and extra frames ea
 
 TEST_CASE("real time: one observation per dt, and the watchdog zeroes a command after the "
           "configured ticks", "[integration][realtime]") {
-  DaemonProcess daemon(kRealTime, {"--set", "watchdog.ticks=3", "--set", "twin.action_delay_s=0"});
+  // A long lease timeout: on a loaded machine the 1 s default may expire while we watch the
+  // telemetry, and release() below would then fail for a reason this test is not about.
+  DaemonProcess daemon(kRealTime, {"--set", "watchdog.ticks=3", "--set", "twin.action_delay_s=0",
+                                   "--set", "lease.timeout_ms=30000"});
   env::LliObserver observer(daemon.telemetry);
   env::LliClient client(daemon.control, 5000, "rt-client");
   const auto info = client.hello();
