@@ -8,7 +8,7 @@
 # (each burst of 10 commands lands within one 50 ms period, no overrun) an -O1 ASan daemon on two
 # shared cores does not always meet (seen: an OVERLOADED refusal, and a tick whose applied voltage
 # was not the latest command — most likely an overrun counted towards the watchdog, which then applies
-# 0 V instead of the latest command. It runs in the normal ctest pass.
+# 0 V instead of the latest command). It runs in the normal ctest pass.
 #   scripts/sanitizers.sh [ctest args...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
