@@ -4,11 +4,7 @@
 # the targets below (sim, lli, the agents' client, the CURVE tests) instead of the whole project;
 # the fault-injection scripts then drive the sanitized pendulum-lli. Any report fails the run
 # (halt_on_error; a daemon exiting with a leak report fails its "stops cleanly" check).
-# Left out here: "no lost work" (agents are not built sanitized) and "fast-client", whose premise
-# (each burst of 10 commands lands within one 50 ms period, no overrun) an -O1 ASan daemon on two
-# shared cores does not always meet (seen: an OVERLOADED refusal, and a tick whose applied voltage
-# was not the latest command — most likely an overrun counted towards the watchdog, which then applies
-# 0 V instead of the latest command). It runs in the normal ctest pass.
+# Left out here: "no lost work" (agents are not built sanitized).
 #   scripts/sanitizers.sh [ctest args...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,4 +25,4 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stac
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 echo "sanitizers.sh: ASan + UBSan tests in $build" >&2
 ctest --output-on-failure -j"$jobs" --timeout 300 \
-  -R '^(sim:|lli:|reliability:)' -E 'no lost work|fast-client' "$@"
+  -R '^(sim:|lli:|reliability:)' -E 'no lost work' "$@"
