@@ -13,21 +13,65 @@ packages=(
   ${PENDULUM_EXTRA_PACKAGES:-}
 )
 
+# Progress goes to stderr, one line per step; what the tools print goes to logs under the build
+# folder, and a failure shows the first error from them, not a wall of output.
+say() { printf 'pendulum: %s\n' "$*" >&2; }
+build="${PENDULUM_BUILD_DIR:-$root/build}"
+mkdir -p "$build"
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if ((${#missing[@]})); then
-  echo "bootstrap: installing ${missing[*]}" >&2
+  say "installing ${#missing[@]} Debian packages with apt (a first install downloads a few hundred MB and may take several minutes): ${missing[*]}"
   sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
   export DEBIAN_FRONTEND=noninteractive
-  $sudo apt-get update -qq >/dev/null || true
-  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  $sudo apt-get update -qq >"$build/apt.log" 2>&1 || true
+  if ! $sudo apt-get install -y --no-install-recommends "${missing[@]}" 2>&1 | tee -a "$build/apt.log" |
+      { n=0; while IFS= read -r l; do [[ $l == "Setting up "* ]] && ((++n % 10 == 0)) &&
+          printf 'pendulum:   %d packages set up\n' "$n" >&2; done; true; }; then
+    say "apt-get failed; the end of $build/apt.log:"; tail -n 15 "$build/apt.log" >&2; exit 1
+  fi
+  say "packages installed"
 fi
 
-build="${PENDULUM_BUILD_DIR:-$root/build}"
+# cmake's percentage, as one updating line on a terminal and one line per 10 % otherwise.
+show_progress() {
+  local line pct last=0 tty=0 shown=0
+  [ -t 2 ] && tty=1
+  while IFS= read -r line; do
+    [[ $line =~ ^\[\ *([0-9]+)%\] ]] || continue
+    pct=${BASH_REMATCH[1]}
+    if ((tty)); then printf '\rpendulum:   building %3d%%' "$pct" >&2; shown=1
+    elif ((pct >= last + 10)); then printf 'pendulum:   building %3d%%\n' "$pct" >&2; last=$((pct - pct % 10)); fi
+  done
+  if ((shown)); then printf '\n' >&2; fi
+}
+first_error() {  # the first compiler/linker/cmake error of a log, with a little context
+  local line
+  line=$(grep -n -m1 -E 'error:|Error:|CMake Error|undefined reference|No rule to make target' "$1" | cut -d: -f1)
+  if [ -n "$line" ]; then sed -n "$((line > 3 ? line - 3 : 1)),$((line + 15))p" "$1" >&2
+  else tail -n 20 "$1" >&2; fi
+  say "the whole output is in $1"
+}
+
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release ${PENDULUM_CMAKE_ARGS:-} >/dev/null
+  say "configuring $build (cmake, Release)"
+  if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release ${PENDULUM_CMAKE_ARGS:-} >"$build/configure.log" 2>&1; then
+    say "configuration failed:"; first_error "$build/configure.log"; rm -f "$build/CMakeCache.txt"; exit 1
+  fi
 fi
-cmake --build "$build" -j"$(nproc)" -- --no-print-directory >/dev/null || \
-  cmake --build "$build" -j1   # on failure, rebuild serially so the first error is readable
+# PENDULUM_BUILD_TARGETS names the targets to build (the demo builds only its two programs);
+# empty means everything (the test command).
+targets=()
+for t in ${PENDULUM_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
+say "building ${PENDULUM_BUILD_TARGETS:-everything} with $(nproc) jobs (a first build takes minutes; later ones only rebuild what changed)"
+set +e
+cmake --build "$build" -j"$(nproc)" "${targets[@]}" -- --no-print-directory 2>&1 | tee "$build/build.log" | show_progress
+status=${PIPESTATUS[0]}
+set -e
+if [ "$status" -ne 0 ]; then
+  say "the build failed; the first error:"; first_error "$build/build.log"; exit 1
+fi
+say "build complete"

@@ -6,6 +6,8 @@
 # authors' (runs/demo/dqn-curves.png). Extra arguments go to `pendulum-dqn train`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# The demo needs two programs (and what they link), not the tests and benchmarks.
+PENDULUM_BUILD_TARGETS="${PENDULUM_BUILD_TARGETS-pendulum-lli pendulum-dqn}"
 source "$root/scripts/bootstrap.sh"
 bin="${PENDULUM_BUILD_DIR:-$root/build}/bin"
 out="${PENDULUM_DEMO_OUT:-$root/runs/demo}"
@@ -16,10 +18,27 @@ rm -rf "$out"; mkdir -p "$out"
 lli=$!
 trap 'kill $lli 2>/dev/null || true; wait $lli 2>/dev/null || true' EXIT
 for _ in $(seq 100); do [ -f "$out/lli.ready" ] && break; sleep 0.1; done
+if [ ! -f "$out/lli.ready" ]; then
+  say "pendulum-lli did not start; its log:"; cat "$out/lli.log" >&2; exit 1
+fi
 endpoint=$(sed -n 's/^control_endpoint=//p' "$out/lli.ready")
+say "pendulum-lli serves the twin on $endpoint; training config/dqn-fast.yaml against it until the score reaches 0.90"
 # 2. DQN learns the swing-up over the network (stops once the protocol's score reaches 0.90).
 "$bin/pendulum-dqn" train --config "$root/config/dqn-fast.yaml" --run-dir "$out/dqn" --env "$endpoint" \
   --set eval.stop_at_target=true "$@"
 # 3. The best checkpoint, scored with the paper's protocol through the daemon; the curves.
+say "evaluating the best checkpoint through the daemon (10 episodes from +10° to -10°)"
 "$bin/pendulum-dqn" eval --checkpoint "$out/dqn/best.pb" --env "$endpoint"
 /usr/bin/python3 "$root/scripts/plot_dqn.py" "$out/dqn" --out "$out/dqn-curves.png"
+rel() { realpath --relative-to="$PWD" "$1"; }
+cat >&2 <<TXT
+
+pendulum: done. Where to look next:
+  the curves (ours over the authors'):  $(rel "$out/dqn-curves.png")
+  the run folder (config, learning.csv, inference.csv, checkpoints, log):  $(rel "$out/dqn")
+Commands to try next:
+  $(rel "$bin")/pendulum-dqn eval --checkpoint $(rel "$out/dqn")/best.pb --trajectory traj.csv
+  $(rel "$bin")/pendulum-dqn train --config config/dqn-paper.yaml --run-dir runs/paper-12V     # the paper's preset, a few minutes
+  $(rel "$bin")/pendulum-lli --config config/lli-sim.yaml          # a daemon in one terminal, then in another:
+  $(rel "$bin")/pendulum-dqn train --config config/dqn-fast.yaml --run-dir runs/remote --env tcp://127.0.0.1:10010
+TXT

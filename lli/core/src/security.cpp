@@ -48,7 +48,16 @@ void write_key_pair(const std::string& prefix, const CurveKeyPair& keys, bool fo
   for (const auto& f : {key_file, pub_file})
     if (!force && std::filesystem::exists(f))
       throw std::runtime_error(f + " exists; refusing to overwrite a key (use --force)");
+  const std::filesystem::path dir = std::filesystem::path(prefix).parent_path();
   const std::string name = std::filesystem::path(prefix).filename().string();
+  if (name.empty()) throw std::runtime_error("'" + prefix + "': give a file prefix, e.g. keys/server");
+  if (!dir.empty() && !std::filesystem::exists(dir)) {
+    // A folder made for keys holds secrets: only its owner may list it.
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(dir.string() + ": cannot create the key folder: " + ec.message());
+    std::filesystem::permissions(dir, std::filesystem::perms::owner_all, ec);
+  }
   {
     // Created 0600 before anything secret is written into it.
     const std::string tmp = key_file + ".tmp";
