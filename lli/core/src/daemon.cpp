@@ -1,5 +1,6 @@
 #include "pendulum/lli/daemon.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -24,9 +25,13 @@ v1::ErrorCode to_proto(Status::Code c) {
   return v1::ERROR_CODE_UNSPECIFIED;
 }
 
-bool finite(const sim::State& s) {
-  return std::isfinite(s.x) && std::isfinite(s.xdot) && std::isfinite(s.theta) &&
-         std::isfinite(s.thetadot);
+// A client's name as the log shows it: at most 64 characters, control characters replaced, so a
+// name cannot forge log lines.
+std::string printable_name(const std::string& name) {
+  std::string s = name.substr(0, 64);
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  return s;
 }
 
 // Routing ids are binary; logs show them in hex.
@@ -114,8 +119,9 @@ void Daemon::peer_disconnected(std::string_view peer) {
   if (has_holder_ && holder_ == key) end_lease("client disconnected", true);
   const auto it = peers_.find(key);
   if (it != peers_.end()) {
-    spdlog::info("client {} disconnected",
-                 it->second.name.empty() ? printable(peer) : "'" + it->second.name + "'");
+    if (it->second.greeted && log_budget(last_now_ns_))
+      spdlog::info("client {} disconnected",
+                   it->second.name.empty() ? printable(peer) : "'" + it->second.name + "'");
     peers_.erase(it);
   }
 }
@@ -202,6 +208,27 @@ void Daemon::answer_pending(std::vector<Pending>& pending) {
   pending.clear();
 }
 
+void Daemon::record_transport(const TransportStats& t) {
+  stats_.telemetry_dropped = t.telemetry_dropped;
+  stats_.telemetry_restarts = t.telemetry_restarts;
+  stats_.stale_requests = t.stale_requests;
+  stats_.connections = t.connections;
+}
+
+bool Daemon::log_budget(std::int64_t now_ns) {
+  // A token bucket: bursts of 20 lines, then one per second.
+  if (now_ns - log_refill_ns_ >= 1'000'000'000) {
+    log_tokens_ = std::min<std::int64_t>(20, log_tokens_ + (now_ns - log_refill_ns_) / 1'000'000'000);
+    log_refill_ns_ = now_ns;
+  }
+  if (log_tokens_ > 0) {
+    --log_tokens_;
+    return true;
+  }
+  ++log_suppressed_;
+  return false;
+}
+
 void Daemon::record_scheduler(std::uint64_t overruns, std::int64_t max_latency_ns) {
   stats_.overruns = overruns;
   stats_.max_tick_latency_ns = max_latency_ns;
@@ -232,6 +259,7 @@ double Daemon::limit_command(double voltage, Flags& flags) const {
 bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t now_ns,
                     std::string& reply, Access access) {
   ++stats_.requests;
+  last_now_ns_ = now_ns;
   expire_lease(now_ns);
   if (bytes.size() > config_.max_request_bytes) {
     ++stats_.oversized;
@@ -287,7 +315,7 @@ bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t 
 
   switch (req->body_case()) {
     case v1::Envelope::kHello:
-      return on_hello(peer, id, req->hello(), reply);
+      return on_hello(peer, id, req->hello(), now_ns, reply);
     case v1::Envelope::kReset:
       return on_reset(peer, id, req->reset(), now_ns, reply);
     case v1::Envelope::kStep:
@@ -316,11 +344,21 @@ bool Daemon::handle(std::string_view peer, std::string_view bytes, std::int64_t 
 }
 
 bool Daemon::on_hello(std::string_view peer, std::uint64_t id, const v1::Hello& hello,
-                      std::string& reply) {
+                      std::int64_t now_ns, std::string& reply) {
   Peer& p = peers_[std::string(peer)];
-  if (p.name.empty() || p.name != hello.client_name()) {
-    p.name = hello.client_name().substr(0, 64);
-    spdlog::info("client '{}' ({}) connected", p.name, printable(peer));
+  const std::string name = printable_name(hello.client_name());
+  if (!p.greeted) {
+    p.greeted = true;
+    p.name = name;
+    if (log_budget(now_ns)) {
+      spdlog::info("client '{}' ({}) connected{}", p.name, printable(peer),
+                   log_suppressed_ ? fmt::format(" ({} similar lines not logged)", log_suppressed_)
+                                   : std::string());
+      log_suppressed_ = 0;
+    }
+  } else if (name != p.name) {
+    spdlog::debug("client {} now calls itself '{}'", printable(peer), name);
+    p.name = name;
   }
   v1::Envelope env;
   env.set_protocol_version(v1::PROTOCOL_VERSION_1);
@@ -360,6 +398,10 @@ bool Daemon::on_hello(std::string_view peer, std::uint64_t id, const v1::Hello& 
   }
   i->set_lease_held_by_you(has_holder_ && holder_ == peer);
   i->set_lease_held_by_other(has_holder_ && holder_ != peer);
+  i->set_max_request_bytes(std::uint32_t(config_.max_request_bytes));
+  i->set_max_message_bytes(std::uint32_t(limits_.max_message_bytes));
+  i->set_max_subscription_bytes(std::uint32_t(limits_.max_subscription_bytes));
+  i->set_max_subscriptions(std::uint32_t(limits_.max_subscriptions));
   env.SerializeToString(&reply);
   return true;
 }
@@ -376,8 +418,12 @@ bool Daemon::on_reset(std::string_view peer, std::uint64_t id, const v1::ResetRe
                          "the " + info_.kind + " backend resets only from rest (from_rest)", reply);
     request.kind = ResetRequest::Kind::state;
     request.start = {r.state().x(), r.state().xdot(), r.state().theta(), r.state().thetadot()};
-    if (!finite(request.start))
-      return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT, "start state is not finite", reply);
+    const sim::State& st = request.start;
+    for (const auto& [field, value] : {std::pair{"x", st.x}, std::pair{"xdot", st.xdot},
+                                       std::pair{"theta", st.theta}, std::pair{"thetadot", st.thetadot}})
+      if (!std::isfinite(value))
+        return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT,
+                           std::string("start state: ") + field + " is not finite", reply);
   }
   if (r.has_noise_seed()) request.noise_seed = r.noise_seed();
   if (!has_holder_) {
@@ -523,6 +569,10 @@ bool Daemon::on_stats(std::uint64_t id, std::string& reply) {
   st->set_max_tick_latency_ns(std::uint64_t(std::max<std::int64_t>(0, stats_.max_tick_latency_ns)));
   st->set_commands_superseded(stats_.commands_superseded);
   st->set_permission_denied(stats_.permission_denied);
+  st->set_telemetry_dropped(stats_.telemetry_dropped);
+  st->set_telemetry_restarts(stats_.telemetry_restarts);
+  st->set_stale_requests(stats_.stale_requests);
+  st->set_connections(stats_.connections);
   env.SerializeToString(&reply);
   return true;
 }

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -35,8 +36,9 @@ Settings read_settings(const YAML::Node& root, const std::string& file) {
   s.server.control_endpoint = control.get<std::string>("endpoint", s.server.control_endpoint);
   s.daemon.max_request_bytes =
       control.get<std::size_t>("max_request_bytes", s.daemon.max_request_bytes);
-  if (s.daemon.max_request_bytes < 64 || s.daemon.max_request_bytes > s.server.max_message_bytes)
+  if (s.daemon.max_request_bytes < 64 || s.daemon.max_request_bytes > (1u << 20))
     control.fail("max_request_bytes", "must be in 64 .. 1048576");
+  s.server.max_message_bytes = s.daemon.max_request_bytes + 65536;
   s.server.heartbeat_ms = control.get<int>("heartbeat_ms", s.server.heartbeat_ms);
   if (s.server.heartbeat_ms < 0) control.fail("heartbeat_ms", "must be >= 0 (0: off)");
   control.finish();
@@ -157,18 +159,15 @@ void bind_or_explain(zmq::socket_t& s, const std::string& endpoint, const char* 
 
 Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context)
     : config_(config), daemon_(daemon), clock_(clock), zap_(context, zmq::socket_type::rep),
-      control_(context, zmq::socket_type::router), telemetry_(context, zmq::socket_type::pub),
-      monitor_(context, zmq::socket_type::pair) {
+      control_(context, zmq::socket_type::router), monitor_(context, zmq::socket_type::pair) {
   const SecuritySettings& sec = config_.security;
   if (sec.curve) {
     // libzmq lets every CURVE client in when no ZAP handler is bound: bind it before anything.
     zap_.set(zmq::sockopt::linger, 0);
     bind_or_explain(zap_, "inproc://zeromq.zap.01", "ZAP (authentication)");
-    for (zmq::socket_t* s : {&control_, &telemetry_}) {
-      s->set(zmq::sockopt::curve_server, 1);
-      s->set(zmq::sockopt::curve_secretkey, sec.server_keys.secret_key);
-      s->set(zmq::sockopt::zap_domain, "pendulum-lli");
-    }
+    control_.set(zmq::sockopt::curve_server, 1);
+    control_.set(zmq::sockopt::curve_secretkey, sec.server_keys.secret_key);
+    control_.set(zmq::sockopt::zap_domain, "pendulum-lli");
     std::size_t observers = 0;
     for (const auto& kv : sec.allowed) observers += kv.second.access == Access::observe;
     spdlog::info("CURVE on: server key {}, {} controller and {} observe-only client keys",
@@ -187,12 +186,11 @@ Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::co
   control_.set(zmq::sockopt::linger, 0);
   control_.set(zmq::sockopt::maxmsgsize, std::int64_t(config_.max_message_bytes));
   control_.set(zmq::sockopt::sndhwm, 1000);
+  control_.set(zmq::sockopt::rcvhwm, config_.control_rcvhwm);
   if (config_.heartbeat_ms > 0) {
     control_.set(zmq::sockopt::heartbeat_ivl, config_.heartbeat_ms);
     control_.set(zmq::sockopt::heartbeat_timeout, 3 * config_.heartbeat_ms);
   }
-  telemetry_.set(zmq::sockopt::linger, 0);
-  telemetry_.set(zmq::sockopt::sndhwm, 100);  // a slow observer loses samples, never blocks us
 
   // Disconnects end the lease: watch the control socket's connections.
   const std::string monitor_address =
@@ -203,19 +201,126 @@ Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::co
   monitor_.connect(monitor_address);
 
   bind_or_explain(control_, config_.control_endpoint, "control");
-  bind_or_explain(telemetry_, config_.telemetry_endpoint, "telemetry");
+  telemetry_ = std::make_unique<TelemetryPublisher>(context, config_.telemetry_endpoint,
+                                                    config_.security, config_.telemetry);
   control_endpoint_ = control_.get(zmq::sockopt::last_endpoint);
-  telemetry_endpoint_ = telemetry_.get(zmq::sockopt::last_endpoint);
+  telemetry_endpoint_ = telemetry_->endpoint();
   daemon_.set_telemetry_endpoint(telemetry_endpoint_);
+  daemon_.set_limits(TransportLimits{config_.max_message_bytes,
+                                     config_.telemetry.max_subscription_bytes,
+                                     config_.telemetry.max_subscriptions});
   if (!config_.ready_file.empty())
     write_ready_file(config_.ready_file, control_endpoint_, telemetry_endpoint_);
   frames_.reserve(8);
   reply_.reserve(512);
   telemetry_buffer_.reserve(256);
+  closed_peers_.reserve(16);
 }
 
 Server::~Server() {
   zmq_socket_monitor(control_.handle(), nullptr, 0);
+}
+
+// ---- connections ----
+
+void ConnectionTable::forget(const std::string& peer) {
+  by_peer_.erase(peer);
+  if (!router_assigned(peer)) return;  // a client-chosen id may come back on a new connection
+  if (closed_.insert(peer).second) closed_order_.push_back(peer);
+  if (closed_order_.size() > 4096) {
+    closed_.erase(closed_order_.front());
+    closed_order_.pop_front();
+  }
+}
+
+void ConnectionTable::accepted(int fd, std::vector<std::string>& closed) {
+  if (by_fd_.count(fd)) disconnected(fd, closed);  // a DISCONNECTED we never saw
+  by_fd_[fd].generation = next_generation_++;
+}
+
+void ConnectionTable::disconnected(int fd, std::vector<std::string>& closed) {
+  const auto it = by_fd_.find(fd);
+  if (it == by_fd_.end()) return;
+  for (auto& p : it->second.peers) {
+    forget(p);
+    closed.push_back(std::move(p));
+  }
+  by_fd_.erase(it);
+}
+
+bool ConnectionTable::bound(int fd, std::string_view peer) const {
+  const auto it = by_peer_.find(std::string(peer));
+  if (it == by_peer_.end() || it->second.first != fd) return false;
+  const auto c = by_fd_.find(fd);
+  return c != by_fd_.end() && c->second.generation == it->second.second;
+}
+
+bool ConnectionTable::bind(int fd, std::string_view peer_view, std::vector<std::string>& closed) {
+  const std::string peer(peer_view);
+  const bool assigned = router_assigned(peer);
+  if (assigned && closed_.count(peer)) return false;
+  const auto c = by_fd_.find(fd);
+  if (c == by_fd_.end()) return false;  // that connection has closed
+  Connection& conn = c->second;
+  if (assigned) {
+    for (const auto& p : conn.peers)
+      if (router_assigned(p) && peer < p) {  // an older connection's request, read late
+        forget(peer);
+        return false;
+      }
+    // A newer routing id on this descriptor: the older ones were stale binds of a closed
+    // connection; they end now.
+    for (auto it = conn.peers.begin(); it != conn.peers.end();) {
+      if (router_assigned(*it)) {
+        forget(*it);
+        closed.push_back(std::move(*it));
+        it = conn.peers.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  // A client-chosen id seen before on another (now closed or stale) connection moves here.
+  const auto old = by_peer_.find(peer);
+  if (old != by_peer_.end()) {
+    const auto oc = by_fd_.find(old->second.first);
+    if (oc != by_fd_.end()) {
+      auto& ps = oc->second.peers;
+      ps.erase(std::remove(ps.begin(), ps.end(), peer), ps.end());
+    }
+  }
+  if (conn.peers.size() >= 8) {  // bounded; cannot happen with one routing id per connection
+    forget(conn.peers.front());
+    closed.push_back(conn.peers.front());
+    conn.peers.erase(conn.peers.begin());
+  }
+  conn.peers.push_back(peer);
+  by_peer_[peer] = {fd, conn.generation};
+  return true;
+}
+
+void Server::close_peers(std::vector<std::string>& peers) {
+  for (const auto& p : peers) {
+    uses_delimiter_.erase(p);
+    daemon_.peer_disconnected(p);
+  }
+  peers.clear();
+}
+
+bool Server::admit(int fd, const std::string& peer) {
+  if (fd < 0 || connections_.bound(fd, peer)) return true;  // inproc has no descriptor
+  drain_monitor();  // this connection's ACCEPTED, and any older one's DISCONNECTED, are in it
+  const bool live = connections_.bind(fd, peer, closed_peers_);
+  close_peers(closed_peers_);
+  if (!live && (++stale_requests_ <= 10 || stale_requests_ % 1000 == 0))
+    spdlog::debug("ignored a request read after its connection (fd {}) had closed ({} so far)", fd,
+                  stale_requests_);
+  return live;
+}
+
+void Server::record_transport() {
+  daemon_.record_transport(TransportStats{telemetry_->dropped(), telemetry_->restarts(),
+                                          stale_requests_, connections_.open_connections()});
 }
 
 void Server::drain_monitor() {
@@ -229,17 +334,11 @@ void Server::drain_monitor() {
     std::memcpy(&id, event.data(), 2);
     std::memcpy(&fd, static_cast<const char*>(event.data()) + 2, 4);
     if (id == ZMQ_EVENT_ACCEPTED) {
-      spdlog::debug("connection accepted on {} (fd {})", address.to_string(), fd);
+      connections_.accepted(fd, closed_peers_);
     } else if (id == ZMQ_EVENT_DISCONNECTED) {
-      const auto it = peer_of_fd_.find(fd);
-      if (it != peer_of_fd_.end()) {
-        uses_delimiter_.erase(it->second);
-        daemon_.peer_disconnected(it->second);
-        peer_of_fd_.erase(it);
-      } else {
-        spdlog::debug("connection closed (fd {}) before any request", fd);
-      }
+      connections_.disconnected(fd, closed_peers_);
     }
+    close_peers(closed_peers_);
   }
 }
 
@@ -267,8 +366,11 @@ void Server::serve_zap() {
         text = "OK";
         const bool control = it->second.access == Access::control;
         user = std::string(control ? "control:" : "observe:") + it->second.name;
-        spdlog::info("CURVE client '{}' ({}) authenticated from {}", it->second.name,
-                     control ? "controller" : "observe-only", address);
+        // An allowed key may reconnect in a loop: the log stays readable.
+        if (++zap_accepted_ <= 20 || zap_accepted_ % 1000 == 0)
+          spdlog::info("CURVE client '{}' ({}) authenticated from {} ({} handshakes so far)",
+                       it->second.name, control ? "controller" : "observe-only", address,
+                       zap_accepted_);
       } else if (++zap_refused_ <= 20 || zap_refused_ % 1000 == 0) {
         spdlog::warn("refused CURVE key {} from {} (not in the allowed keys; {} refused so far)", z85,
                      address, zap_refused_);
@@ -304,8 +406,7 @@ void Server::send_deferred() {
 }
 
 void Server::publish_telemetry() {
-  if (daemon_.take_telemetry(telemetry_buffer_))
-    (void)telemetry_.send(zmq::buffer(telemetry_buffer_), zmq::send_flags::dontwait);
+  if (daemon_.take_telemetry(telemetry_buffer_)) (void)telemetry_->publish(telemetry_buffer_);
 }
 
 void Server::serve_ready(int max_messages, std::int64_t now_ns) {
@@ -337,11 +438,7 @@ void Server::serve_ready(int max_messages, std::int64_t now_ns) {
     }
     const std::string peer(static_cast<const char*>(id.data()), id.size());
     const int fd = zmq_msg_get(const_cast<zmq_msg_t*>(payload->handle()), ZMQ_SRCFD);
-    if (fd >= 0) {
-      auto it = peer_of_fd_.find(fd);
-      if (it == peer_of_fd_.end()) peer_of_fd_.emplace(fd, peer);
-      else if (it->second != peer) it->second = peer;
-    }
+    if (!admit(fd, peer)) continue;
     if (daemon_.config().mode == Mode::real_time) {
       if (uses_delimiter_.size() > 4096) uses_delimiter_.clear();  // bounded; refilled as they speak
       uses_delimiter_[peer] = delimiter;
@@ -353,6 +450,7 @@ void Server::serve_ready(int max_messages, std::int64_t now_ns) {
       if (!user || std::strncmp(user, "control:", 8) != 0) access = Access::observe;
     }
     const std::string_view bytes(static_cast<const char*>(payload->data()), payload->size());
+    record_transport();  // so that a StatsRequest sees current transport counters
     if (daemon_.handle(peer, bytes, now_ns, reply_, access)) send_reply(id, delimiter, reply_);
     send_deferred();
     if (daemon_.config().mode == Mode::lockstep && config_.lockstep_telemetry) publish_telemetry();
@@ -363,15 +461,18 @@ void Server::log_stats(std::int64_t now_ns, bool force) {
   if (config_.stats_interval_s <= 0.0 && !force) return;
   if (!force && now_ns - last_stats_ns_ < std::int64_t(config_.stats_interval_s * 1e9)) return;
   last_stats_ns_ = now_ns;
+  record_transport();
   const DaemonStats& s = daemon_.stats();
   if (!force && s.requests == last_logged_.requests && s.ticks == last_logged_.ticks) return;
   spdlog::info(
       "stats: {} requests ({} errors: {} malformed, {} oversized, {} bad version, {} out of "
       "order), {} periods, {} overruns, max lateness {:.1f} us, watchdog fired {}x, leases {} "
-      "granted / {} lost, lease {}",
+      "granted / {} lost, lease {}; {} connections, {} stale requests, telemetry {} dropped / "
+      "{} restarts",
       s.requests, s.errors, s.malformed, s.oversized, s.unsupported_version, s.out_of_order,
       s.ticks, s.overruns, double(s.max_tick_latency_ns) / 1e3, s.watchdog_fired,
-      s.leases_granted, s.leases_lost, daemon_.lease_held() ? "held" : "free");
+      s.leases_granted, s.leases_lost, daemon_.lease_held() ? "held" : "free", s.connections,
+      s.stale_requests, s.telemetry_dropped, s.telemetry_restarts);
   last_logged_ = s;
 }
 

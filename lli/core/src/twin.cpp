@@ -1,5 +1,7 @@
 #include "pendulum/lli/twin.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -102,21 +104,29 @@ Status TwinBackend::start_reset(const ResetRequest& request, ResetProgress& prog
   sim::State start{};
   if (request.kind == ResetRequest::Kind::state) {
     start = request.start;
-    if (!std::isfinite(start.x) || !std::isfinite(start.xdot) || !std::isfinite(start.theta) ||
-        !std::isfinite(start.thetadot))
-      return Status::error(Status::Code::invalid_argument, "start state is not finite");
-    // Found by the fuzzer: a finite but absurd start (thetadot = -4e71 rad/s) kept the adaptive
-    // integrator busy for minutes, i.e. one request froze the daemon. Starts are limited to
-    // what the real cart-pendulum can reach.
-    if (std::fabs(start.x) > std::min(info_.track_limit, kMaxStartPosition) ||
-        std::fabs(start.xdot) > kMaxStartSpeed ||
-        std::fabs(start.thetadot) > kMaxStartAngularSpeed)
-      return Status::error(Status::Code::invalid_argument,
-                           "start state outside the twin's physical range (|x| <= " +
-                               std::to_string(std::min(info_.track_limit, kMaxStartPosition)) +
-                               " m, |xdot| <= " +
-                               std::to_string(kMaxStartSpeed) + " m/s, |thetadot| <= " +
-                               std::to_string(kMaxStartAngularSpeed) + " rad/s)");
+    // Each field is checked on its own so that the error names it.
+    const double max_x = std::min(info_.track_limit, kMaxStartPosition);
+    const struct {
+      const char* name;
+      double value, limit;
+      const char* unit;
+    } fields[] = {{"x", start.x, max_x, "m"},
+                  {"xdot", start.xdot, kMaxStartSpeed, "m/s"},
+                  {"theta", start.theta, kMaxStartAngle, "rad"},
+                  {"thetadot", start.thetadot, kMaxStartAngularSpeed, "rad/s"}};
+    for (const auto& f : fields) {
+      if (!std::isfinite(f.value))
+        return Status::error(Status::Code::invalid_argument,
+                             std::string("start state: ") + f.name + " is not finite");
+      // Found by the fuzzer: a finite but absurd start (thetadot = -4e71 rad/s) kept the
+      // adaptive integrator busy for minutes, i.e. one request froze the daemon. Starts are
+      // limited to what the real cart-pendulum can reach.
+      if (std::fabs(f.value) > f.limit)
+        return Status::error(Status::Code::invalid_argument,
+                             std::string("start state: ") + f.name + " = " +
+                                 fmt::format("{:g}", f.value) + " is outside the twin's physical range |" +
+                                 f.name + "| <= " + fmt::format("{:g}", f.limit) + " " + f.unit);
+    }
   }
   if (state_ == BackendState::fault) {
     const Status s = clear_fault();

@@ -55,6 +55,16 @@ struct DaemonStats {
   std::int64_t max_tick_latency_ns = 0;
   std::uint64_t commands_superseded = 0;  // real time: a newer command arrived before any tick
   std::uint64_t permission_denied = 0;    // reset/step from an observe-only client
+  // From the transport (server.hpp), see record_transport():
+  std::uint64_t telemetry_dropped = 0, telemetry_restarts = 0, stale_requests = 0, connections = 0;
+};
+
+// What the transport enforces (reported in Info).
+struct TransportLimits {
+  std::size_t max_message_bytes = 0, max_subscription_bytes = 0, max_subscriptions = 0;
+};
+struct TransportStats {
+  std::uint64_t telemetry_dropped = 0, telemetry_restarts = 0, stale_requests = 0, connections = 0;
 };
 
 // A reply that waited for a tick (real-time steps, multi-period resets): to `peer`.
@@ -93,6 +103,8 @@ class Daemon {
   void shutdown() noexcept;                // 0 V, backend deactivated; idempotent
 
   void record_scheduler(std::uint64_t overruns, std::int64_t max_latency_ns);
+  void record_transport(const TransportStats& t);
+  void set_limits(const TransportLimits& limits) { limits_ = limits; }
   void set_telemetry_endpoint(std::string endpoint) { config_.telemetry_endpoint = std::move(endpoint); }
 
   const DaemonConfig& config() const { return config_; }
@@ -106,6 +118,7 @@ class Daemon {
   struct Peer {
     std::uint64_t last_request_id = 0;
     bool has_request_id = false;
+    bool greeted = false;  // its first Hello was logged; later ones are not (a loop of Hellos)
     std::string name;
   };
   struct Pending {
@@ -117,7 +130,7 @@ class Daemon {
                    std::string& reply);
   bool status_error(std::uint64_t id, const Status& status, std::string& reply);
   bool on_hello(std::string_view peer, std::uint64_t id, const pendulum::v1::Hello& hello,
-                std::string& reply);
+                std::int64_t now_ns, std::string& reply);
   bool on_reset(std::string_view peer, std::uint64_t id, const pendulum::v1::ResetRequest& r,
                 std::int64_t now_ns, std::string& reply);
   bool on_step(std::string_view peer, std::uint64_t id, const pendulum::v1::StepRequest& s,
@@ -130,12 +143,17 @@ class Daemon {
   void serialize_observation(std::uint64_t id, std::string& out);
   void publish(const Observation& o);
   void answer_pending(std::vector<Pending>& pending);
+  bool log_budget(std::int64_t now_ns);  // rate limit for per-client info lines
 
   DaemonConfig config_;
   std::unique_ptr<Backend> backend_;
   BackendInfo info_;
   std::int64_t dt_ns_;
   DaemonStats stats_;
+  TransportLimits limits_;
+  std::int64_t log_tokens_ = 20, log_refill_ns_ = 0;
+  std::uint64_t log_suppressed_ = 0;
+  std::int64_t last_now_ns_ = 0;
 
   std::unordered_map<std::string, Peer> peers_;
   bool has_holder_ = false;

@@ -51,6 +51,9 @@ class TwinBackend final : public Backend {
   static constexpr double kMaxStartPosition = 10.0;       // m (the twin has no track ends)
   static constexpr double kMaxStartSpeed = 10.0;          // m/s
   static constexpr double kMaxStartAngularSpeed = 100.0;  // rad/s
+  // rad: any angle is wrapped to (-pi, pi]; beyond a few turns a start angle is a client's bug,
+  // and far out (1e300) the wrap cannot even be computed to a meaningful digit.
+  static constexpr double kMaxStartAngle = 1000.0;
   void advance_one_period();  // may throw (Simulator::step); read() turns that into a fault
   double delayed_voltage(std::size_t periods_back) const noexcept;
 
