@@ -20,7 +20,7 @@ Attacks:
 Single checks:
   fd-reuse       a closed lease holder's disconnect is never applied to a newcomer on its
                  descriptor: under a flooding client, the holder resets and closes, a newcomer
-                 resets at once and gets the lease (8 rounds)
+                 resets at once and gets the lease (12 rounds)
   hello-log      1000 Hellos with an empty and 1000 with a 200-character name: 2 log lines
   reset-theta    ResetRequest with theta = 1e300: INVALID_ARGUMENT naming theta
 
@@ -149,7 +149,8 @@ def attack_main(name, control, telemetry, seconds):
         s = ctx.socket(zmq.SUB)
         s.setsockopt(zmq.LINGER, 0)
         s.connect(telemetry)
-        while time.monotonic() < end and count < 100_000:
+        limit = 100_000 if seconds < 30 else 10_000_000
+        while time.monotonic() < end and count < limit:
             s.setsockopt(zmq.SUBSCRIBE, b"topic-%d" % count)
             count += 1
         time.sleep(max(0.0, end - time.monotonic()))
@@ -182,13 +183,15 @@ def attack_main(name, control, telemetry, seconds):
         except zmq.Again:
             print("HUGE_ANSWERED 0", flush=True)
         time.sleep(max(0.0, end - time.monotonic()))
-    elif name == "flood":
+    elif name in ("flood", "flood-deep"):
+        depth = 64 if name == "flood" else 2000  # deep: the daemon always has a full batch
         s = ctx.socket(zmq.DEALER)
         s.setsockopt(zmq.LINGER, 0)
+        s.setsockopt(zmq.SNDHWM, 10000)
         s.connect(control)
         in_flight, rid = 0, 1
         while time.monotonic() < end:
-            while in_flight < 64:
+            while in_flight < depth:
                 s.send(envelope(rid, lambda e: e.observe.SetInParent()))
                 rid += 1
                 in_flight += 1
@@ -330,36 +333,87 @@ def scenario_attack(name, lockstep=False):
 
 
 def fd_reuse():
-    d = h.Daemon(h.SIM_RT, RT + ["lease.timeout_ms=30000"])
-    flooder, _ = start_attack("flood", d, seconds=60)
+    # Lockstep publishes telemetry after every request, so the old daemon processed the
+    # subscription flood right in the middle of its batch of requests: the window in which the
+    # holder's close and the newcomer's first requests arrive together.
+    d = h.Daemon(h.SIM, ["lease.timeout_ms=30000", "log.stats_interval_s=0"])
+    flooder, _ = start_attack("flood-deep", d, seconds=60)
+    subscriber, _ = start_attack("sub-100k", d, seconds=60)
     try:
-        for round_ in range(8):
-            a = lli.Client(d.control, timeout_ms=5000, name=f"holder-{round_}")
-            a.reset()
+        with lli.Client(d.control, name="probe") as c:  # wait until the flood is on
+            first = c.stats().requests
+            deadline = time.monotonic() + 20
+            while c.stats().requests - first < 5000:
+                if time.monotonic() > deadline:
+                    raise h.Failure("the flooding client never got going")
+                time.sleep(0.05)
+        import zmq
+        from pendulum.v1 import lli_pb2
+        ctx = zmq.Context.instance()
+
+        def envelope(rid, fill):
+            e = lli_pb2.Envelope(protocol_version=1, request_id=rid)
+            fill(e)
+            return e.SerializeToString()
+
+        def reply(sock):
+            if not sock.poll(5000):
+                raise h.Failure("no reply within 5 s")
+            r = lli_pb2.Envelope()
+            r.ParseFromString(sock.recv())
+            return r
+
+        for round_ in range(12):
+            a = ctx.socket(zmq.DEALER)
+            a.setsockopt(zmq.LINGER, 0)
+            a.connect(d.control)
+            a.send(envelope(1, lambda e: e.reset.from_rest.SetInParent()))
+            r = reply(a)
+            if r.HasField("error"):
+                raise h.Failure(f"round {round_}: the holder got {r.error.message}")
+            # A 1 MB subscription: the old daemon spent 300-600 ms on it inside its loop, the
+            # window in which the holder's close and the newcomer's requests arrive together.
+            try:
+                sub = zmtp_connect(d.telemetry, b"SUB")
+                zmtp_send_big(sub, 1, 1 << 20, 1.0)
+            except OSError:
+                sub = None
+            time.sleep(0.05)
             a.close()
-            b = lli.Client(d.control, timeout_ms=5000, name=f"newcomer-{round_}")
-            # The holder's close may still be on its way when the newcomer asks: BUSY is then
-            # right, for a moment. Bound: 40 periods (2 s); the lease timeout here is 30 s.
-            deadline, busy = time.monotonic() + 2.0, 0
+            time.sleep(0.01)  # the close reaches the daemon first: the newcomer gets its descriptor
+            # The newcomer at once (its descriptor is likely the holder's): Hello, then Reset,
+            # pipelined. The holder's close may still be on its way when the newcomer asks:
+            # BUSY is right for a moment. Bound: 40 periods (2 s); the lease timeout is 30 s.
+            b = ctx.socket(zmq.DEALER)
+            b.setsockopt(zmq.LINGER, 0)
+            b.connect(d.control)
+            b.send(envelope(1, lambda e: e.hello.__setattr__("client_name", f"newcomer-{round_}")))
+            rid, busy, deadline = 2, 0, time.monotonic() + 2.0
+            b.send(envelope(rid, lambda e: e.reset.from_rest.SetInParent()))
+            reply(b)  # Info
             while True:
-                try:
-                    b.reset()
+                r = reply(b)
+                if not r.HasField("error"):
                     break
-                except lli.LliError as e:
-                    if e.code_name != "ERROR_CODE_BUSY" or time.monotonic() > deadline:
-                        raise h.Failure(f"round {round_}: the newcomer was refused for 2 s "
-                                        f"({e.code_name}: {e}): the closed holder kept the lease")
-                    busy += 1
-                    time.sleep(0.05)
-            st = b.stats()
-            b.release()
+                if r.error.code != lli_pb2.ERROR_CODE_BUSY or time.monotonic() > deadline:
+                    raise h.Failure(f"round {round_}: the newcomer was refused for 2 s "
+                                    f"({r.error.message}): the closed holder kept the lease")
+                busy += 1
+                time.sleep(0.05)
+                rid += 1
+                b.send(envelope(rid, lambda e: e.reset.from_rest.SetInParent()))
+            rid += 1
+            b.send(envelope(rid, lambda e: e.release.SetInParent()))
+            reply(b)
             b.close()
-            print(f"  round {round_}: newcomer got the lease after {busy} BUSY ({st.connections} connections open, "
-                  f"{st.stale_requests} stale requests so far)")
-        h.check(True, "8 of 8 newcomers took the lease within 2 s of the holder's close (lease timeout 30 s)")
+            if sub is not None:
+                sub.close()
+            print(f"  round {round_}: the newcomer got the lease after {busy} BUSY replies")
+        h.check(True, "12 of 12 newcomers took the lease within 2 s of the holder's close (lease timeout 30 s)")
     finally:
-        flooder.kill()
-        flooder.wait()
+        for p in (flooder, subscriber):
+            p.kill()
+            p.wait()
     h.check(d.stop() == 0, "the daemon stops cleanly")
 
 
