@@ -183,7 +183,7 @@ TEST_CASE("a churn of connecting clients is logged at a bounded rate (injected t
   LogCapture log;
   Daemon d(DaemonConfig{}, std::make_unique<TwinBackend>(TwinConfig{}));
   for (int i = 0; i < 1000; ++i) {
-    const std::string peer = "p" + std::to_string(i);
+    const std::string peer = std::to_string(1000 + i);  // (GCC 12 warns wrongly on "p" + ...)
     send(d, peer, request(1, [](auto& e) { e.mutable_hello()->set_client_name("churn"); }),
          std::int64_t(i) * 1'000'000);  // 1000 clients in 1 s
     d.peer_disconnected(peer);

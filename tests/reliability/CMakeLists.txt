@@ -26,6 +26,16 @@ foreach(scenario sigkill-agent sigstop-agent daemon-restart flood)
     ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 90 RESOURCE_LOCK pendulum-realtime)
 endforeach()
 
+# Hostile clients (raw ZMTP and pyzmq, from lli.proto alone): each attack with a steady
+# real-time controller; bounds in control periods, RSS growth, SIGTERM within 1 s.
+foreach(scenario sub-1mb sub-100k sub-64mb control-64mb oversized flood churn fd-reuse hello-log
+                 reset-theta)
+  add_test(NAME "reliability: hostile client: ${scenario}"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile.py ${scenario})
+  set_tests_properties("reliability: hostile client: ${scenario}" PROPERTIES
+    ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 120 RESOURCE_LOCK pendulum-realtime)
+endforeach()
+
 # No lost work, against the agents' CLIs (built by agents/qlearn and agents/dqn).
 foreach(agent qlearn dqn)
   if(NOT TARGET pendulum-${agent})

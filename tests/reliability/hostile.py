@@ -41,7 +41,7 @@ import pendulum_lli as lli  # noqa: E402
 WATCHDOG = 2
 RT = ["twin.action_delay_s=0", f"watchdog.ticks={WATCHDOG}", "log.stats_interval_s=0"]
 ATTACK_S = 4.0
-RSS_BOUND_KB = 64 * 1024  # growth during any one attack
+RSS_BOUND_KB = 16 * 1024  # growth during any one attack
 
 
 def rss_kb(pid):
@@ -146,14 +146,26 @@ def attack_main(name, control, telemetry, seconds):
             time.sleep(max(0.0, 1.0 - (time.monotonic() - t0)))
         print("CLOSED_BY_DAEMON", closed, flush=True)
     elif name == "sub-100k":
-        s = ctx.socket(zmq.SUB)
-        s.setsockopt(zmq.LINGER, 0)
-        s.connect(telemetry)
-        limit = 100_000 if seconds < 30 else 10_000_000
-        while time.monotonic() < end and count < limit:
-            s.setsockopt(zmq.SUBSCRIBE, b"topic-%d" % count)
-            count += 1
-        time.sleep(max(0.0, end - time.monotonic()))
+        # Raw ZMTP: a libzmq SUB drops subscriptions beyond its high-water mark, we do not. Each
+        # second a new connection subscribes to 100 000 new distinct topics.
+        conns, k = [], 0
+        while time.monotonic() < end and k < (10_000_000 if seconds >= 30 else 1_000_000):
+            t0 = time.monotonic()
+            try:
+                s = zmtp_connect(telemetry, b"SUB")
+                frames = []
+                for _ in range(100_000):
+                    topic = b"\x01topic-%d" % k
+                    frames.append(bytes([0, len(topic)]) + topic)
+                    k += 1
+                s.sendall(b"".join(frames))
+                conns.append(s)
+                count += 100_000
+            except OSError:
+                pass
+            time.sleep(max(0.0, 1.0 - (time.monotonic() - t0)))
+        for s in conns:
+            s.close()
     elif name == "oversized":
         s = ctx.socket(zmq.DEALER)
         s.setsockopt(zmq.LINGER, 0)
@@ -277,7 +289,11 @@ def real_time_attack(name):
           f"(whole run); RSS {rss0} -> peak {peak} kB; telemetry dropped {st.telemetry_dropped}, "
           f"restarts {st.telemetry_restarts}; SIGTERM -> exit in {stop_s * 1000:.0f} ms")
     h.check(len(during) >= 30, f"the controller kept stepping during the attack ({len(during)} steps)")
-    h.check(on_time >= 0.95, f"{100 * on_time:.1f} % of its steps answered at the next tick (bound 95 %)")
+    # Connection handshakes share libzmq's one I/O thread with the controller's requests: under
+    # churn a request may reach the loop after the tick it was meant for (the tick itself is on
+    # time, see overruns). Bound 90 % there, 95 % elsewhere.
+    bound = 0.90 if name == "churn" else 0.95
+    h.check(on_time >= bound, f"{100 * on_time:.1f} % of its steps answered at the next tick (bound {100 * bound:.0f} %)")
     h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
     h.check_watchdog(samples, WATCHDOG)
     h.check(growth <= RSS_BOUND_KB, f"RSS grew {growth} kB (bound {RSS_BOUND_KB} kB)")
