@@ -4,7 +4,9 @@
 # the targets below (sim, lli, the agents' client, the CURVE tests) instead of the whole project;
 # the fault-injection scripts then drive the sanitized pendulum-lli. Any report fails the run
 # (halt_on_error; a daemon exiting with a leak report fails its "stops cleanly" check).
-# Left out here: "no lost work" (agents are not built sanitized).
+# Left out here: "no lost work" (agents are not built sanitized) and the hostile-client attacks
+# (their RSS and next-tick bounds measure the release build; ASan's quarantine and slowdown make
+# them meaningless; fd-reuse, hello-log and reset-theta still run here).
 #   scripts/sanitizers.sh [ctest args...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,4 +27,4 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stac
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 echo "sanitizers.sh: ASan + UBSan tests in $build" >&2
 ctest --output-on-failure -j"$jobs" --timeout 300 \
-  -R '^(sim:|lli:|reliability:)' -E 'no lost work' "$@"
+  -R '^(sim:|lli:|reliability:)' -E 'no lost work|hostile client: (sub-|control-|oversized|flood|churn)' "$@"
