@@ -36,7 +36,6 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)        # optional: the rig backend
-pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)    # optional: sd_notify
 if(PENDULUM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()

@@ -69,7 +69,6 @@ rig:
   motor_timeout_s: 0.25  # no write() while driving for this long: FAULT (0: off)
   homing:
     on_activate: true    # false: no homing, x = 0 and theta = 0 where the rig is (bench only)
-    period_s: 0.001
     fast_voltage: 3.0
     slow_voltage: 1.6
     backoff: 0.02

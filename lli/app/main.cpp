@@ -11,11 +11,8 @@
 
 #include "bench.hpp"
 #include "pendulum/lli/server.hpp"
+#include "pendulum/lli/supervisor.hpp"
 #include "pendulum/lli/twin.hpp"
-
-#if defined(PENDULUM_HAVE_SYSTEMD)
-#include <systemd/sd-daemon.h>
-#endif
 
 #ifndef PENDULUM_VERSION
 #define PENDULUM_VERSION "unknown"
@@ -73,6 +70,10 @@ int serve(const std::string& config_file, std::vector<std::string> overrides,
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ pendulum-lli: %v");
 
   install_signal_handlers();
+  // READY=1, STATUS= and WATCHDOG=1 come from the loop itself (Daemon::set_supervisor): READY
+  // once the backend has homed, the watchdog only while ticks or requests progress. Declared
+  // before the daemon, which notifies STOPPING=1 when it shuts down.
+  SystemdNotifier notifier;
   Daemon daemon(settings.daemon, make_backend(settings));
   apply_realtime(settings.realtime);
   zmq::context_t context(1);
@@ -88,9 +89,12 @@ int serve(const std::string& config_file, std::vector<std::string> overrides,
                settings.daemon.lease_timeout_ns / 1'000'000);
   spdlog::info("control {} (ROUTER), telemetry {} (PUB)", server.control_endpoint(),
                server.telemetry_endpoint());
-#if defined(PENDULUM_HAVE_SYSTEMD)
-  sd_notify(0, "READY=1");
-#endif
+  if (notifier.enabled())
+    spdlog::info("systemd: notifications on, watchdog {}",
+                 notifier.watchdog_ns() > 0
+                     ? std::to_string(notifier.watchdog_ns() / 1'000'000) + " ms"
+                     : std::string("off"));
+  daemon.set_supervisor(&notifier);
   server.run(g_stop);
   daemon.shutdown();
   spdlog::info("stopped; motor at 0 V");

@@ -6,7 +6,8 @@ add_library(pendulum_lli_core
   src/twin.cpp
   src/daemon.cpp
   src/server.cpp
-  src/security.cpp)
+  src/security.cpp
+  src/supervisor.cpp)
 add_library(pendulum::lli_core ALIAS pendulum_lli_core)
 target_include_directories(pendulum_lli_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pendulum_lli_core

@@ -30,10 +30,6 @@ if(GPIOD_FOUND)
   target_link_libraries(pendulum_lli_rig
     PUBLIC pendulum::lli_hw pendulum::lli_core PkgConfig::GPIOD
     PRIVATE spdlog::spdlog)
-  if(SYSTEMD_FOUND)
-    target_link_libraries(pendulum_lli_rig PRIVATE PkgConfig::SYSTEMD)
-    target_compile_definitions(pendulum_lli_rig PRIVATE PENDULUM_HAVE_SYSTEMD)
-  endif()
 
   # ExecStopPost helper of the systemd unit: enable and direction low, PWM off.
   add_executable(pendulum-lli-safe-pins tools/safe_pins.cpp)

@@ -4,18 +4,21 @@
 # files, the configuration in /etc/pendulum (an existing one is kept), and the enabled unit.
 #   sudo scripts/systemd/install.sh --build build            # then: sudo systemctl start pendulum-lli
 # Options: --build DIR (cmake --install it first), --prefix DIR (default /usr/local),
-#          --root DIR (install under DIR, skip users and systemctl: for checking), --no-enable.
+#          --config FILE (default config/lli-rig.yaml; e.g. config/lli-rig-sim.yaml to rehearse
+#          the service on any Linux machine), --root DIR (install under DIR, skip users and
+#          systemctl: for checking), --no-enable.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
-build="" prefix="/usr/local" root="" enable=1
+build="" prefix="/usr/local" root="" enable=1 config="$repo/config/lli-rig.yaml"
 while (($#)); do
   case "$1" in
     --build) build="$2"; shift 2 ;;
     --prefix) prefix="$2"; shift 2 ;;
     --root) root="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
     --no-enable) enable=0; shift ;;
-    -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "install.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -49,16 +52,18 @@ SUBSYSTEM=="gpio", KERNEL=="gpiochip*", GROUP="gpio", MODE="0660"
 SUBSYSTEM=="pwm*", PROGRAM="/bin/sh -c 'chgrp -R gpio /sys%p && chmod -R g=u /sys%p'"
 RULES
 
+[ -f "$config" ] || { echo "install.sh: --config $config: no such file" >&2; exit 2; }
+name="$(basename "$config")"
 install -d "$root/etc/pendulum"
-if [ -f "$root/etc/pendulum/lli-rig.yaml" ]; then
-  install -m 0644 "$repo/config/lli-rig.yaml" "$root/etc/pendulum/lli-rig.yaml.new"
-  say "kept /etc/pendulum/lli-rig.yaml; the shipped one is lli-rig.yaml.new"
+if [ -f "$root/etc/pendulum/$name" ]; then
+  install -m 0644 "$config" "$root/etc/pendulum/$name.new"
+  say "kept /etc/pendulum/$name; the shipped one is $name.new"
 else
-  install -m 0644 "$repo/config/lli-rig.yaml" "$root/etc/pendulum/lli-rig.yaml"
+  install -m 0644 "$config" "$root/etc/pendulum/$name"
 fi
 
 install -d "$root/etc/systemd/system"
-sed -e "s|@PENDULUM_BINDIR@|$bindir|g" -e "s|@PENDULUM_CONFIG@|/etc/pendulum/lli-rig.yaml|g" \
+sed -e "s|@PENDULUM_BINDIR@|$bindir|g" -e "s|@PENDULUM_CONFIG@|/etc/pendulum/$name|g" \
   "$here/pendulum-lli.service.in" > "$root/etc/systemd/system/pendulum-lli.service"
 say "unit /etc/systemd/system/pendulum-lli.service"
 
@@ -69,7 +74,8 @@ if [ -n "$boot" ] && ! grep -Eq '^dtoverlay=pwm' "$boot"; then
 fi
 
 if ((live)); then
-  udevadm control --reload-rules && udevadm trigger || true
+  # Containers and minimal systems have no udev: the rules wait for the next boot with one.
+  if command -v udevadm >/dev/null 2>&1; then udevadm control --reload-rules && udevadm trigger || true; fi
   systemctl daemon-reload
   if ((enable)); then systemctl enable pendulum-lli >/dev/null; say "enabled (start: systemctl start pendulum-lli)"; fi
 fi

@@ -1,6 +1,7 @@
 # pendulum-lli: the daemon's rules without sockets (injected time), the twin, the settings, and
 # the real binary over loopback sockets.
-add_executable(test_lli test_daemon.cpp test_twin.cpp test_config.cpp test_fuzz_regressions.cpp)
+add_executable(test_lli test_daemon.cpp test_twin.cpp test_config.cpp test_fuzz_regressions.cpp
+  test_supervision.cpp)
 target_link_libraries(test_lli PRIVATE pendulum::lli_core Catch2::Catch2WithMain)
 target_compile_definitions(test_lli PRIVATE PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}")
 catch_discover_tests(test_lli TEST_PREFIX "lli: " WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -19,7 +19,11 @@ class FakeBackend final : public Backend {
   const BackendInfo& info() const override { return info_; }
   BackendState state() const override { return state_; }
   std::string fault_reason() const override { return state_ == BackendState::fault ? "limit switch" : ""; }
-  Status activate() override { state_ = BackendState::active; return Status::success(); }
+  Status activate() override {
+    state_ = BackendState::active;
+    remaining_reset_ = startup_periods;  // like the rig's homing: driven by reset_tick()
+    return Status::success();
+  }
   void deactivate() noexcept override { state_ = BackendState::inactive; held = 0.0; }
   Status clear_fault() override {
     if (fault_sticky) return Status::error(Status::Code::fault, "limit switch still pressed");
@@ -41,6 +45,14 @@ class FakeBackend final : public Backend {
     voltage = 1.5;  // the backend's own re-centring command
     return --remaining_reset_ > 0 ? ResetProgress::in_progress : ResetProgress::done;
   }
+  const char* reset_phase() const noexcept override {
+    return remaining_reset_ > 0 ? "homing: fake" : nullptr;
+  }
+  bool poll_external_command(ExternalCommand& out) noexcept override {
+    if (external.serial == 0) return false;
+    out = external;
+    return true;
+  }
   Sample read(const Tick& tick) noexcept override {
     reads.push_back(tick);
     if (fault_next_read) {
@@ -58,6 +70,8 @@ class FakeBackend final : public Backend {
   double held = 0.0;
   bool fault_next_read = false;
   bool fault_sticky = false;
+  int startup_periods = 0;      // set before the Daemon activates it
+  ExternalCommand external{};   // serial 0: none
   std::vector<Tick> reads;
   std::vector<double> writes;
 

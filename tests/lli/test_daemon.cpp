@@ -359,7 +359,10 @@ TEST_CASE("a rig-like backend: real time only, reset only from rest, multi-perio
   CHECK(h.daemon.last_observation().flags.resetting);
   CHECK(h.daemon.deferred_replies().empty());
   h.daemon.tick(t += kDt, 1);
-  h.daemon.tick(t += kDt, 1);
+  h.daemon.tick(t += kDt, 1);  // the backend is done: one period at 0 V ...
+  CHECK(backend.held == 0.0);
+  CHECK(h.daemon.deferred_replies().empty());
+  h.daemon.tick(t += kDt, 1);  // ... then the reply, with the first state after the reset
   REQUIRE(h.daemon.deferred_replies().size() == 1);
   CHECK(backend.held == 0.0);
   CHECK_FALSE(h.daemon.last_observation().flags.resetting);

@@ -10,9 +10,13 @@ target_link_libraries(test_rig_hw PRIVATE pendulum::lli_hw Catch2::Catch2WithMai
 catch_discover_tests(test_rig_hw TEST_PREFIX "rig.hw.")
 
 if(TARGET pendulum_lli_rig)
-  add_executable(test_rig_backend test_homing.cpp test_rig_backend.cpp)
+  add_executable(test_rig_backend test_homing.cpp test_rig_backend.cpp test_rig_homing_daemon.cpp)
   target_link_libraries(test_rig_backend PRIVATE pendulum::lli_rig Catch2::Catch2WithMain)
   catch_discover_tests(test_rig_backend TEST_PREFIX "rig.backend.")
+  # Its own executable: it replaces operator new to count allocations.
+  add_executable(test_rig_no_alloc test_rig_no_alloc.cpp)
+  target_link_libraries(test_rig_no_alloc PRIVATE pendulum::lli_rig Catch2::Catch2WithMain)
+  catch_discover_tests(test_rig_no_alloc TEST_PREFIX "rig.backend.")
 endif()
 
 if(TARGET pendulum_lli_rig AND TARGET pendulum-lli AND TARGET pendulum_env)
@@ -36,6 +40,13 @@ if(TARGET pendulum-lli-safe-pins AND TARGET pendulum-lli)
     COMMAND $<TARGET_FILE:pendulum-lli-safe-pins> --config ${PENDULUM_SOURCE_ROOT}/config/lli-rig.yaml --print)
   set_tests_properties(rig.systemd.safe_pins_reads_config PROPERTIES
     PASS_REGULAR_EXPRESSION "chip gpiochip0: enable 23, direction 16; PWM /sys/class/pwm/pwmchip0/pwm0")
+  # Simulated hardware and the twin have no pins: success, and it says so (no gpiochip needed).
+  foreach(cfg lli-rig-sim lli-sim-rt)
+    add_test(NAME rig.systemd.safe_pins_${cfg}
+      COMMAND $<TARGET_FILE:pendulum-lli-safe-pins> --config ${PENDULUM_SOURCE_ROOT}/config/${cfg}.yaml)
+    set_tests_properties(rig.systemd.safe_pins_${cfg} PROPERTIES
+      PASS_REGULAR_EXPRESSION "no motor pins to make safe")
+  endforeach()
 endif()
 # The install script, into a scratch root (no users, no systemctl).
 add_test(NAME rig.systemd.install_script
@@ -46,5 +57,6 @@ if(TARGET pendulum_lli_rig AND TARGET pendulum-lli)
   add_test(NAME rig.legacy.pendule_pi_python_client
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/legacy_client.py
       $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT}/config/lli-rig-sim.yaml)
-  set_tests_properties(rig.legacy.pendule_pi_python_client PROPERTIES TIMEOUT 60)
+  set_tests_properties(rig.legacy.pendule_pi_python_client PROPERTIES TIMEOUT 120
+    ENVIRONMENT "PYTHONPATH=${PENDULUM_PYTHON_PROTO_DIR}:${PENDULUM_SOURCE_ROOT}/proto/python")
 endif()

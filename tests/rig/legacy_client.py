@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """A pendule_pi-style client, written like the authors' simple_client.py (SUB conflated on the
 state port, PUB of ASCII PWM integers on the command port), against pendulum-lli running the
-simulated rig in real time with rig.legacy enabled. Usage: legacy_client.py PENDULUM_LLI CONFIG"""
+simulated rig in real time with rig.legacy enabled. The legacy client is one more controller: it
+drives only while nobody else holds the lease. Usage: legacy_client.py PENDULUM_LLI CONFIG
+(PYTHONPATH: the generated pendulum/v1 modules and proto/python, for the protocol client)"""
 import os
 import signal
 import socket
@@ -11,6 +13,8 @@ import tempfile
 import time
 
 import zmq
+
+import pendulum_lli
 
 
 def free_port():
@@ -29,6 +33,11 @@ def main():
         "--set", "rig.legacy.enabled=true",
         "--set", f"rig.legacy.state_port={state_port}",
         "--set", f"rig.legacy.command_port={command_port}",
+        # A well-damped pendulum: the start-up homing (which now runs in real time, in the
+        # daemon's ticks) waits only seconds for it to hang still.
+        "--set", "rig.simulated.model.k_nu=0.7",
+        "--set", "rig.homing.hold_s=0.5",
+        "--set", "lease.timeout_ms=1000",
         "--control", "tcp://127.0.0.1:*", "--telemetry", "tcp://127.0.0.1:*",
         "--ready-file", ready, "--log-level", "warn"])
     failures = []
@@ -38,6 +47,14 @@ def main():
             assert daemon.poll() is None, "pendulum-lli exited early"
             assert time.monotonic() < deadline, "pendulum-lli did not become ready"
             time.sleep(0.05)
+        with open(ready) as f:
+            control = next(l.split("=", 1)[1].strip() for l in f if l.startswith("control_endpoint="))
+        # The daemon answers at once while it homes; wait for the homing to end.
+        with pendulum_lli.Client(control, timeout_ms=2000, name="legacy-test-observer") as c:
+            deadline = time.monotonic() + 60
+            while c.observe().flags.resetting:
+                assert time.monotonic() < deadline, "homing did not end within 60 s"
+                time.sleep(0.1)
         ctx = zmq.Context()
         pub = ctx.socket(zmq.PUB)
         pub.connect(f"tcp://localhost:{command_port}")
@@ -71,11 +88,19 @@ def main():
             failures.append(f"PWM -100 did not move the cart left: {x1} -> {x2}")
         if daemon.poll() is not None:
             failures.append("pendulum-lli died on a malformed command")
-        time.sleep(2.0)  # silent client: after max_idle_s the command is replaced by 0
+        time.sleep(0.5)  # silent client: the daemon's watchdog zeroes it after 2 ticks
         _, x3, _, xdot3, _ = state()
-        _, x4, _, _, _ = state()
         if abs(xdot3) > 0.02:
             failures.append(f"the cart still moves {xdot3} m/s after the client went silent")
+        # While a protocol client holds the lease, legacy commands do not drive the motor.
+        time.sleep(1.5)  # the silent legacy client's lease times out (lease.timeout_ms 1000)
+        with pendulum_lli.Client(control, timeout_ms=30000, name="legacy-test-controller") as c:
+            c.reset()
+            _, x5, _, _, _ = state()
+            _, x6, _, xdot6, _ = drive(100, 1.0)
+            if abs(x6 - x5) > 0.01 or abs(xdot6) > 0.02:
+                failures.append(f"a legacy command moved the cart while another client held the lease: {x5} -> {x6}")
+            c.release()
         sub.close(0)
         pub.close(0)
         ctx.term()

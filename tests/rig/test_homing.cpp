@@ -8,7 +8,9 @@
 using namespace pendulum::lli::hw;
 using pendulum::lli::BackendState;
 
-TEST_CASE("homing on the simulated rig finds both ends and centres within one count", "[homing]") {
+// Homing is stepped once per control period (50 ms): each switch is found up to one period's
+// travel of the slow approach late (~1.3 mm), outwards at both ends alike.
+TEST_CASE("homing on the simulated rig finds both ends and centres within a period's travel", "[homing]") {
   for (double start_x : {0.1, -0.3, 0.43 /* on the right switch */, -0.425 /* on the left */}) {
     RigConfig c = rigtest::quick_config();
     c.simulated.start = {start_x, 0.0, 0.0, 0.0};
@@ -17,20 +19,23 @@ TEST_CASE("homing on the simulated rig finds both ends and centres within one co
     // The last two start on a switch: homing must leave it first.
     CHECK((sim.left_switch().read() || sim.right_switch().read()) ==
           (std::fabs(start_x) >= c.simulated.switch_position));
-    REQUIRE(rig->activate().ok());
+    REQUIRE(rigtest::activate(*rig));
     CHECK(rig->state() == BackendState::active);
     const double mpc = c.encoders.metres_per_count;
     const HomingResult& h = rig->homing_result();
-    // The switches are at +-switch_position physically; the counts found must span exactly that.
-    CHECK(2.0 * h.half_length == Approx(2.0 * c.simulated.switch_position).margin(2.0 * mpc));
-    // x = 0 is the physical middle, to one count.
+    // The switches are at +-switch_position physically; the counts found span that, plus at most
+    // a period's travel at each end.
+    const double period_travel = 0.0015;
+    CHECK(2.0 * h.half_length >= 2.0 * c.simulated.switch_position - 2.0 * mpc);
+    CHECK(2.0 * h.half_length <= 2.0 * c.simulated.switch_position + 2.0 * period_travel);
+    // x = 0 is the physical middle, to the difference of the two ends' errors.
     const double true_x_of_zero = (h.cart_zero_count - 0.0) * mpc + c.simulated.start.x;
-    CHECK(std::fabs(true_x_of_zero) <= mpc);
-    // The measured x agrees with the truth to one count, and the pendulum was zeroed hanging.
+    CHECK(std::fabs(true_x_of_zero) <= period_travel);
+    // The measured x agrees with the truth as well, and the pendulum was zeroed hanging.
     pendulum::lli::Tick tick{0, 0, 1};
     const auto sample = rig->read(tick);
-    CHECK(std::fabs(sample.state.x - sim.true_state().x) <= 1.5 * mpc);
-    CHECK(std::fabs(sim.true_state().x) < c.homing.centre_tolerance + 2 * mpc);
+    CHECK(std::fabs(sample.state.x - sim.true_state().x) <= period_travel + 1.5 * mpc);
+    CHECK(std::fabs(sim.true_state().x) < c.homing.centre_tolerance + period_travel);
     CHECK(std::fabs(sample.state.theta - sim.true_state().theta) <= 2.0 * 2 * M_PI / 2400);
     CHECK(sim.end_stop_hits() == 0);
   }
@@ -42,10 +47,10 @@ TEST_CASE("homing refuses, with the reason, when the pendulum keeps swinging", "
   c.simulated.start = {0.0, 0.0, 0.4, 0.0};
   c.homing.max_wait_s = 3.0;
   auto rig = rigtest::make(c);
-  const auto status = rig->activate();
-  CHECK_FALSE(status.ok());
-  CHECK_THAT(status.message, Catch::Contains("pendulum is still moving"));
-  CHECK(rig->state() == BackendState::inactive);
+  REQUIRE(rig->activate().ok());  // starts homing; the ticks tell
+  CHECK_FALSE(rigtest::drive_procedure(*rig));
+  CHECK(rig->state() == BackendState::fault);
+  CHECK_THAT(rig->fault_reason(), Catch::Contains("pendulum is still moving"));
   CHECK_FALSE(rig->simulated_rig()->enable().level());  // motor left disabled
 }
 
@@ -53,18 +58,16 @@ TEST_CASE("homing detects a reversed cart encoder and a wrong track length", "[h
   RigConfig c = rigtest::quick_config();
   c.simulated.cart_direction = -1;
   auto rig = rigtest::make(c);
-  const auto s = rig->activate();
-  CHECK_FALSE(s.ok());
-  CHECK_THAT(s.message, Catch::Contains("cart_direction"));
+  CHECK_FALSE(rigtest::activate(*rig));
+  CHECK_THAT(rig->fault_reason(), Catch::Contains("cart_direction"));
   CHECK_FALSE(rig->simulated_rig()->enable().level());
 
   RigConfig d = rigtest::quick_config();
   d.simulated.switch_position = 0.35;
   d.simulated.end_stop = 0.37;
   auto rig2 = rigtest::make(d);
-  const auto s2 = rig2->activate();
-  CHECK_FALSE(s2.ok());
-  CHECK_THAT(s2.message, Catch::Contains("half track length"));
+  CHECK_FALSE(rigtest::activate(*rig2));
+  CHECK_THAT(rig2->fault_reason(), Catch::Contains("half track length"));
 }
 
 TEST_CASE("homing state machine: both switches pressed is a wiring error", "[homing]") {

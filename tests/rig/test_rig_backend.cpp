@@ -63,7 +63,7 @@ TEST_CASE("info: the rig's limits and capabilities", "[rig]") {
 TEST_CASE("the voltage applied is reported and reaches the motor", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   loop.tick(3.0);
   CHECK(rig->applied_voltage() == Approx(3.0));
@@ -75,7 +75,7 @@ TEST_CASE("the voltage applied is reported and reaches the motor", "[rig]") {
 TEST_CASE("soft limit zeroes outward commands - the cart stops before the hard limit", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   double max_x = 0;
   for (int k = 0; k < 100; ++k) max_x = std::fmax(max_x, loop.tick(6.0).state.x);
@@ -92,7 +92,7 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleare
   RigConfig c = rigtest::quick_config();
   c.soft_margin = 0.0;  // let the command through so the hard limit is reached
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   SimRig& sim = *rig->simulated_rig();
   Loop loop{*rig};
   for (int k = 0; k < 100 && rig->state() == BackendState::active; ++k) loop.tick(6.0);
@@ -107,7 +107,10 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleare
   CHECK(sim.motor_voltage() == 0.0);
   CHECK(std::isfinite(x_before));
   CHECK(rig->activate().code == pendulum::lli::Status::Code::fault);  // activate does not clear it
-  CHECK(rig->clear_fault().ok());  // re-homes
+  CHECK(rig->clear_fault().ok());  // starts re-homing, which the ticks then drive
+  CHECK(rig->homing());
+  CHECK(rig->statistics().homings == 1);
+  REQUIRE(rigtest::drive_procedure(*rig));
   CHECK(rig->state() == BackendState::active);
   CHECK(rig->statistics().homings == 2);
   CHECK(std::fabs(sim.true_state().x) < 0.01);
@@ -118,6 +121,9 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleare
   ResetProgress progress;
   Sample reached;
   CHECK(rig->start_reset(ResetRequest{}, progress, reached).ok());
+  CHECK(progress == ResetProgress::in_progress);
+  CHECK(rig->homing());
+  REQUIRE(rigtest::drive_procedure(*rig));
   CHECK(rig->state() == BackendState::active);
   CHECK(rig->statistics().homings == 3);
 }
@@ -125,7 +131,7 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleare
 TEST_CASE("a limit switch closing while active latches FAULT", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   SimRig& sim = *rig->simulated_rig();
   sim.set_state({-0.43, 0.0, 0.0, 0.0});  // e.g. the belt slipped: the encoder did not see it
   Loop loop{*rig};
@@ -139,7 +145,7 @@ TEST_CASE("motor watchdog: a stalled control thread leaves the motor disabled", 
   RigConfig c = rigtest::quick_config();
   c.motor_timeout_s = 0.25;
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   SimRig& sim = *rig->simulated_rig();
   Loop loop{*rig};
   loop.tick(3.0);
@@ -156,7 +162,7 @@ TEST_CASE("motor watchdog: a stalled control thread leaves the motor disabled", 
 TEST_CASE("reset between episodes: back to x ~ 0, pendulum at rest, then ready", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   for (int k = 0; k < 40; ++k) loop.tick(k % 10 < 5 ? 7.1 : -7.1);  // shake it
   ResetProgress progress;
@@ -183,7 +189,7 @@ TEST_CASE("a bang-bang policy runs a full 800-step episode on the simulated rig"
   c.simulated.model.k_nu = pendulum::sim::Parameters{}.k_nu;  // the paper's pendulum
   c.homing.max_wait_s = 300.0;  // which takes a while to hang still (simulated time: cheap)
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   Sample s = loop.tick(0.0);
   double max_abs_theta = 0.0;
@@ -209,7 +215,7 @@ TEST_CASE("lost edges are reported, and fault when configured to", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.fault_on_encoder_error = true;
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   rig->simulated_rig()->drop_next_edges(false, 1);
   for (int k = 0; k < 20 && rig->state() == BackendState::active; ++k) loop.tick(k < 10 ? 4.0 : -4.0);
@@ -223,7 +229,7 @@ TEST_CASE("filter: raw and filtered both available - published per config", "[ri
   c.dt = 0.02;  // the original rig's 50 Hz loop, where the 12.5 Hz cut-off is valid
   c.filter.enabled = true;
   auto rig = rigtest::make(c);
-  REQUIRE(rig->activate().ok());
+  REQUIRE(rigtest::activate(*rig));
   Loop loop{*rig};
   Sample s;
   double max_diff = 0.0;

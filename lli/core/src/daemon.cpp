@@ -12,6 +12,13 @@ namespace {
 
 constexpr std::size_t kArenaBlockBytes = 64 * 1024;
 constexpr std::size_t kMaxPeers = 1024;
+// The lease holder "peer" of commands from the backend's legacy port. libzmq reserves routing ids
+// that start with a zero byte for its own 5-byte ids, so no client can be (or impersonate) this.
+constexpr std::string_view kExternalPeer{"\0legacy", 7};
+constexpr const char* kExternalName = "pendule_pi legacy port";
+// Without a service-manager watchdog, start-up progress is still reported this often.
+constexpr std::int64_t kDefaultPingNs = 1'000'000'000;
+constexpr long kMaxLockstepResetPeriods = 1'000'000;
 
 v1::ErrorCode to_proto(Status::Code c) {
   switch (c) {
@@ -74,6 +81,20 @@ Daemon::Daemon(const DaemonConfig& config, std::unique_ptr<Backend> backend)
   error_env_.set_protocol_version(v1::PROTOCOL_VERSION_1);
   error_env_.mutable_error();
   last_.timestamp_ns = 0;
+  if (const char* phase = backend_->reset_phase()) {
+    // The backend prepares itself first (the rig homes). In real time the ticks drive it while
+    // clients are served; in lockstep it runs to its end now, in plant time.
+    spdlog::info("the {} backend starts with: {}", info_.kind, phase);
+    resetting_ = true;
+    if (config_.mode == Mode::lockstep) {
+      const bool finished = run_reset_now();
+      resetting_ = false;
+      if (!finished) throw std::runtime_error("the " + info_.kind + " backend did not finish starting");
+      if (backend_->state() == BackendState::fault)
+        throw std::runtime_error("the " + info_.kind + " backend did not start: " +
+                                 backend_->fault_reason());
+    }
+  }
 }
 
 Daemon::~Daemon() { shutdown(); }
@@ -83,6 +104,61 @@ void Daemon::shutdown() noexcept {
   shut_down_ = true;
   backend_->write(0.0);
   backend_->deactivate();
+  if (supervisor_) supervisor_->notify("STOPPING=1\nSTATUS=stopped: motor at 0 V");
+}
+
+// ---- the service manager ----
+
+void Daemon::supervise(std::int64_t now_ns) {
+  if (!supervisor_) return;
+  update_service_status();
+  const std::int64_t watchdog = supervisor_->watchdog_ns();
+  const std::int64_t every = watchdog > 0 ? watchdog / 4 : kDefaultPingNs;
+  if (pinged_ && now_ns - last_ping_ns_ < every) return;
+  pinged_ = true;
+  last_ping_ns_ = now_ns;
+  if (ready_sent_) {
+    if (watchdog > 0) supervisor_->notify("WATCHDOG=1");
+  } else {
+    // Still homing, and progressing: keep systemd's start timeout from running out meanwhile.
+    supervisor_->notify(watchdog > 0 ? "WATCHDOG=1\nEXTEND_TIMEOUT_USEC=10000000"
+                                     : "EXTEND_TIMEOUT_USEC=10000000");
+  }
+}
+
+void Daemon::update_service_status() {
+  ServiceState now;
+  if (resetting_) {
+    now.activity = 0;
+    now.phase = backend_->reset_phase();
+  } else {
+    now.activity = backend_->state() == BackendState::fault ? 1 : 2;
+  }
+  now.lease_serial = lease_serial_;
+  if (now == service_) return;
+  service_ = now;
+  // Only on a change (homing phases, faults, leases): these allocate, the ticks between do not.
+  std::string holder = "free";
+  if (has_holder_) {
+    const auto it = peers_.find(holder_);
+    holder = it != peers_.end() && !it->second.name.empty() ? "held by '" + it->second.name + "'"
+                                                            : "held by client " + printable(holder_);
+  }
+  if (now.activity == 0) {
+    status_text_ = std::string(now.phase ? now.phase : "resetting") +
+                   (has_holder_ ? "; lease " + holder : std::string());
+  } else if (now.activity == 1) {
+    status_text_ = "fault: " + backend_->fault_reason() + " (motor off; a ResetRequest retries)";
+  } else {
+    status_text_ = std::string("serving ") + info_.kind + " (" + to_string(config_.mode) +
+                   "); lease " + holder;
+  }
+  const bool ready_now = !ready_sent_ && !resetting_;
+  supervisor_->notify((ready_now ? "READY=1\nSTATUS=" : "STATUS=") + status_text_);
+  if (ready_now) {
+    ready_sent_ = true;
+    spdlog::info("ready: {}", status_text_);
+  }
 }
 
 // ---- the lease ----
@@ -96,6 +172,7 @@ void Daemon::end_lease(const char* why, bool lost) {
                why);
   has_holder_ = false;
   holder_.clear();
+  ++lease_serial_;
   command_valid_ = false;
   command_voltage_ = 0.0;
   watchdog_active_ = false;
@@ -107,6 +184,19 @@ void Daemon::end_lease(const char* why, bool lost) {
 void Daemon::expire_lease(std::int64_t now_ns) {
   if (has_holder_ && now_ns - lease_last_ns_ > config_.lease_timeout_ns)
     end_lease("no request within lease timeout", true);
+  // Lockstep has no ticks: a request or an idle turn of the loop is its progress.
+  if (config_.mode == Mode::lockstep) supervise(now_ns);
+}
+
+void Daemon::grant_lease(std::string_view peer) {
+  has_holder_ = true;
+  holder_.assign(peer);
+  ++lease_serial_;
+  ++stats_.leases_granted;
+  const auto it = peers_.find(holder_);
+  spdlog::info("lease granted to client {}",
+               it != peers_.end() && !it->second.name.empty() ? "'" + it->second.name + "'"
+                                                               : printable(peer));
 }
 
 void Daemon::peer_disconnected(std::string_view peer) {
@@ -191,6 +281,16 @@ bool Daemon::take_telemetry(std::string& out) {
   telemetry_ready_ = false;
   serialize_observation(0, out);
   return true;
+}
+
+void Daemon::answer_pending_error(std::vector<Pending>& pending, v1::ErrorCode code,
+                                  const std::string& message) {
+  for (auto& p : pending) {
+    deferred_.emplace_back();
+    deferred_.back().peer = std::move(p.peer);
+    error_reply(p.request_id, code, message, deferred_.back().bytes);
+  }
+  pending.clear();
 }
 
 void Daemon::answer_pending(std::vector<Pending>& pending) {
@@ -367,8 +467,23 @@ bool Daemon::on_hello(std::string_view peer, std::uint64_t id, const v1::Hello& 
 bool Daemon::on_reset(std::string_view peer, std::uint64_t id, const v1::ResetRequest& r,
                       std::int64_t now_ns, std::string& reply) {
   if (has_holder_ && holder_ != peer) return lease_refusal(peer, id, reply);
-  if (resetting_)
-    return error_reply(id, v1::ERROR_CODE_UNAVAILABLE, "a reset is already in progress", reply);
+  if (resetting_) {
+    // The backend's own start-up procedure (homing) leaves the plant at rest: a from-rest reset
+    // that arrives meanwhile takes the lease and is answered when it ends. Anything else competes
+    // with a reset in progress.
+    if (pending_reset_.empty() && r.start_case() != v1::ResetRequest::kState) {
+      if (!has_holder_) grant_lease(peer);
+      lease_last_ns_ = now_ns;
+      pending_reset_.push_back({std::string(peer), id});
+      return false;
+    }
+    const char* phase = backend_->reset_phase();
+    return error_reply(id, v1::ERROR_CODE_UNAVAILABLE,
+                       std::string("a reset is already in progress (") +
+                           (phase ? phase : "resetting") +
+                           "); retry once Observation.flags.resetting is false",
+                       reply);
+  }
   ResetRequest request;
   if (r.start_case() == v1::ResetRequest::kState) {
     if (!info_.arbitrary_reset)
@@ -380,15 +495,7 @@ bool Daemon::on_reset(std::string_view peer, std::uint64_t id, const v1::ResetRe
       return error_reply(id, v1::ERROR_CODE_INVALID_ARGUMENT, "start state is not finite", reply);
   }
   if (r.has_noise_seed()) request.noise_seed = r.noise_seed();
-  if (!has_holder_) {
-    has_holder_ = true;
-    holder_.assign(peer);
-    ++stats_.leases_granted;
-    const auto it = peers_.find(holder_);
-    spdlog::info("lease granted to client {}",
-                 it != peers_.end() && !it->second.name.empty() ? "'" + it->second.name + "'"
-                                                                 : printable(peer));
-  }
+  if (!has_holder_) grant_lease(peer);
   lease_last_ns_ = now_ns;
   command_valid_ = false;
   command_voltage_ = 0.0;
@@ -408,18 +515,15 @@ bool Daemon::on_reset(std::string_view peer, std::uint64_t id, const v1::ResetRe
       pending_reset_.push_back({std::string(peer), id});
       return false;
     }
-    // Lockstep (the twin): run the backend's reset procedure to completion right now.
-    for (int i = 0; i < 1'000'000 && progress == ResetProgress::in_progress; ++i) {
-      sim_time_ns_ += dt_ns_;
-      reached = backend_->read(Tick{sim_time_ns_, sequence_, 1});
-      double v = 0.0;
-      progress = backend_->reset_tick(reached, v);
-      backend_->write(v);
-    }
-    if (progress != ResetProgress::done)
+    // Lockstep: run the backend's reset procedure to completion right now, in plant time.
+    if (!run_reset_now())
       return error_reply(id, v1::ERROR_CODE_UNAVAILABLE, "the backend's reset did not finish",
                          reply);
-    backend_->write(0.0);
+    note_fault();
+    if (backend_->state() == BackendState::fault)
+      return error_reply(id, v1::ERROR_CODE_FAULT, "reset failed: " + backend_->fault_reason(),
+                         reply);
+    reached = last_sample_;
   }
   last_sample_ = reached;
   o.sequence = sequence_;
@@ -527,7 +631,56 @@ bool Daemon::on_stats(std::uint64_t id, std::string& reply) {
   return true;
 }
 
+bool Daemon::run_reset_now() {
+  ResetProgress progress = ResetProgress::in_progress;
+  for (long i = 0; i < kMaxLockstepResetPeriods && progress == ResetProgress::in_progress; ++i) {
+    sim_time_ns_ += dt_ns_;
+    last_sample_ = backend_->read(Tick{sim_time_ns_, sequence_, 1});
+    double v = 0.0;
+    progress = backend_->reset_tick(last_sample_, v);
+    backend_->write(v);
+  }
+  backend_->write(0.0);
+  if (progress != ResetProgress::done) return false;
+  // One period at 0 V, so that the state reported is in the frame the procedure set up.
+  sim_time_ns_ += dt_ns_;
+  last_sample_ = backend_->read(Tick{sim_time_ns_, sequence_, 1});
+  return true;
+}
+
 // ---- real time ----
+
+void Daemon::take_external_command(std::int64_t now_ns) {
+  Backend::ExternalCommand c;
+  if (!backend_->poll_external_command(c) || c.serial == external_serial_) return;
+  external_serial_ = c.serial;
+  if (has_holder_ && holder_ != kExternalPeer) {
+    ++stats_.external_ignored;
+    if (!external_refusal_logged_) {
+      external_refusal_logged_ = true;
+      spdlog::warn("{}: command ignored, another client holds the lease", kExternalName);
+    }
+    return;
+  }
+  if (backend_->state() == BackendState::fault || !std::isfinite(c.voltage)) return;
+  if (!has_holder_) {
+    peers_[std::string(kExternalPeer)].name = kExternalName;
+    grant_lease(kExternalPeer);
+    external_refusal_logged_ = false;
+  }
+  lease_last_ns_ = now_ns;
+  double voltage = c.voltage;
+  bool clipped = false;
+  if (std::fabs(voltage) > info_.max_voltage) {
+    voltage = std::copysign(info_.max_voltage, voltage);
+    clipped = true;
+  }
+  if (command_valid_ && command_sequence_ == sequence_) ++stats_.commands_superseded;
+  command_valid_ = true;
+  command_voltage_ = voltage;
+  command_clipped_ = clipped;
+  command_sequence_ = sequence_;
+}
 
 void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
   expire_lease(now_ns);
@@ -536,17 +689,26 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
   sequence_ += periods - 1;
   last_sample_ = backend_->read(Tick{now_ns, sequence_, periods});
   note_fault();
+  if (!resetting_) take_external_command(now_ns);
   Observation o;
   o.flags.lease_held = has_holder_;
   double v = 0.0;
   bool reset_done = false;
+  bool backend_drives = false;  // the backend's own procedure: its voltage, not limited by us
   if (resetting_) {
     o.flags.resetting = true;
-    if (backend_->reset_tick(last_sample_, v) == ResetProgress::done) {
-      resetting_ = false;
+    if (has_holder_) lease_last_ns_ = now_ns;  // the holder is waiting for our reply
+    if (reset_finished_) {
+      // The first sample after the procedure: in the frame it set up (homing moves x = 0).
+      resetting_ = reset_finished_ = false;
       reset_done = true;
       o.flags.resetting = false;
+    } else if (backend_->reset_tick(last_sample_, v) == ResetProgress::done) {
+      reset_finished_ = true;  // one period at 0 V, then the reply
       v = 0.0;
+      note_fault();
+    } else {
+      backend_drives = true;
     }
   } else if (has_holder_ && command_valid_) {
     // The watchdog: a command is applied at most watchdog_ticks ticks, counted from the first
@@ -564,7 +726,8 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
       o.flags.clipped_command = command_clipped_;
     }
   }
-  v = limit_command(v, o.flags);
+  // Homing drives to the switches, beyond the soft limit and before x means anything.
+  if (!backend_drives) v = limit_command(v, o.flags);
   if (backend_->state() == BackendState::fault) {
     o.flags.fault_latched = true;
     o.flags.clipped_command = o.flags.clipped_command || v != 0.0;
@@ -578,7 +741,14 @@ void Daemon::tick(std::int64_t now_ns, std::uint32_t periods) {
   o.applied_voltage = backend_->applied_voltage(v);
   publish(o);
   answer_pending(pending_steps_);
-  if (reset_done) answer_pending(pending_reset_);
+  if (reset_done) {
+    if (backend_->state() == BackendState::fault)
+      answer_pending_error(pending_reset_, v1::ERROR_CODE_FAULT,
+                           "reset failed: " + backend_->fault_reason());
+    else
+      answer_pending(pending_reset_);
+  }
+  supervise(now_ns);
 }
 
 std::string handle_request_bytes(Daemon& daemon, std::string_view request) {

@@ -24,7 +24,6 @@ double seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 void validate(const HomingConfig& c) {
   const char* s = "homing";
-  need(c.period_s > 0 && c.period_s <= 0.05, s, "period_s", "must be in (0, 0.05] s");
   need(c.fast_voltage > 0 && c.fast_voltage <= 12, s, "fast_voltage", "must be in (0, 12] V");
   need(c.slow_voltage > 0 && c.slow_voltage <= c.fast_voltage, s, "slow_voltage",
        "must be in (0, fast_voltage]");

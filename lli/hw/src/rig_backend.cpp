@@ -9,10 +9,6 @@
 
 #include <spdlog/spdlog.h>
 
-#ifdef PENDULUM_HAVE_SYSTEMD
-#include <systemd/sd-daemon.h>
-#endif
-
 #include "pendulum/lli/hw/safe_stop.hpp"
 
 namespace pendulum::lli::hw {
@@ -25,14 +21,23 @@ double wrap(double a) {
   return a <= -std::numbers::pi ? a + kTwoPi : a;
 }
 
-void keep_systemd_happy(const char* status) {
-#ifdef PENDULUM_HAVE_SYSTEMD
-  // Homing blocks the daemon's thread for up to a minute: keep the start timeout and the watchdog
-  // from killing it meanwhile.
-  sd_notifyf(0, "WATCHDOG=1\nEXTEND_TIMEOUT_USEC=5000000\nSTATUS=homing: %s", status);
-#else
-  (void)status;
-#endif
+// Static strings for Backend::reset_phase() (the service status and the daemon's log).
+const char* homing_phase(Homing::Phase p) {
+  switch (p) {
+    case Homing::Phase::start: return "homing: start";
+    case Homing::Phase::leave_switch: return "homing: leaving a pressed switch";
+    case Homing::Phase::seek_left_fast: return "homing: seeking the left switch";
+    case Homing::Phase::back_off_left: return "homing: backing off the left switch";
+    case Homing::Phase::seek_left_slow: return "homing: approaching the left switch slowly";
+    case Homing::Phase::seek_right_fast: return "homing: seeking the right switch";
+    case Homing::Phase::back_off_right: return "homing: backing off the right switch";
+    case Homing::Phase::seek_right_slow: return "homing: approaching the right switch slowly";
+    case Homing::Phase::centre: return "homing: driving to the middle";
+    case Homing::Phase::settle: return "homing: waiting for the pendulum to hang still";
+    case Homing::Phase::done: return "homing: done";
+    case Homing::Phase::failed: return "homing: failed";
+  }
+  return "homing";
 }
 
 void enable_low_hook(void* out) noexcept { static_cast<DigitalOut*>(out)->force_low(); }
@@ -87,32 +92,39 @@ RigBackend::RigBackend(const RigConfig& config, RigHardware hardware)
     }
     spdlog::info("rig: legacy pendule_pi ports: state {} (PUB), commands {} (SUB)",
                  legacy_->state_endpoint(), legacy_->command_endpoint());
+    legacy_->start();
   }
-#ifdef PENDULUM_HAVE_SYSTEMD
-  std::uint64_t usec = 0;
-  if (!hw_.simulated && sd_watchdog_enabled(0, &usec) > 0)
-    sd_watchdog_interval_ns_ = static_cast<std::int64_t>(usec) * 1000 / 3;
-#endif
 }
 
 RigBackend::~RigBackend() {
   deactivate();
+  if (legacy_) legacy_->stop();
   unregister_safe_stop(safe_stop_);
 }
 
 std::string RigBackend::fault_reason() const {
-  std::lock_guard lock(mutex_);
-  return state_.load() == BackendState::fault ? std::string(fault_) : std::string();
+  if (state_.load() != BackendState::fault) return {};
+  if (loop_fault_) return fault_;
+  char why[160];
+  std::snprintf(why, sizeof why, "motor watchdog: no command for %.3f s while driving (control thread stalled)",
+                static_cast<double>(watchdog_age_ns_.load()) * 1e-9);
+  return why;
 }
 
 void RigBackend::latch_fault(const char* reason) noexcept {
   motor_.disable();
   applied_ = 0.0;
-  if (state_.load() != BackendState::fault) {
-    std::snprintf(fault_, sizeof fault_, "%s", reason);
-    ++stats_.faults;
+  driving_.store(false);
+  procedure_ = Procedure::none;
+  BackendState s = state_.load();
+  while (s != BackendState::fault) {
+    if (state_.compare_exchange_weak(s, BackendState::fault)) {
+      std::snprintf(fault_, sizeof fault_, "%s", reason);
+      loop_fault_ = true;
+      ++stats_.faults;
+      break;
+    }
   }
-  state_.store(BackendState::fault);
 }
 
 RigBackend::Counts RigBackend::sample_pins() {
@@ -160,7 +172,6 @@ void RigBackend::measure(std::int64_t t_ns, const Counts& c, bool first) {
 }
 
 Sample RigBackend::read(const Tick& tick) noexcept {
-  std::lock_guard lock(mutex_);
   const std::int64_t entered = wall_.now_ns();
   std::int64_t t_ns = entered;
   if (hw_.simulated) {
@@ -182,6 +193,14 @@ Sample RigBackend::read(const Tick& tick) noexcept {
   ++stats_.ticks;
   last_tick_ns_ = tick.now_ns;
 
+  if (state_.load() == BackendState::fault && !loop_fault_ && !watchdog_fault_counted_) {
+    // The motor watchdog's thread latched it (and forced the enable line low): catch up.
+    watchdog_fault_counted_ = true;
+    ++stats_.faults;
+    motor_.disable();
+    applied_ = 0.0;
+    procedure_ = Procedure::none;
+  }
   Counts c;
   try {
     c = sample_pins();
@@ -189,11 +208,12 @@ Sample RigBackend::read(const Tick& tick) noexcept {
     latch_fault("reading the pins failed (GPIO error)");
     return {filtered_, true};
   }
+  last_counts_ = c;
   measure(t_ns, c, !have_previous_);
 
   const double x = raw_.x;
   limit_engaged_ = c.left || c.right || (homed_ && std::fabs(x) > hard_limit_);
-  if (state_.load() == BackendState::active && homed_) {
+  if (state_.load() == BackendState::active && homed_ && procedure_ != Procedure::homing) {
     char why[160];
     if (c.left || c.right) {
       std::snprintf(why, sizeof why, "%s limit switch closed at x = %.4f m", c.left ? "left" : "right", x);
@@ -210,47 +230,27 @@ Sample RigBackend::read(const Tick& tick) noexcept {
     if (config_.fault_on_encoder_error && state_.load() == BackendState::active)
       latch_fault("encoder error: lost or illegal edges (see statistics)");
   }
-#ifdef PENDULUM_HAVE_SYSTEMD
-  if (sd_watchdog_interval_ns_ > 0 && entered - sd_last_ns_ > sd_watchdog_interval_ns_) {
-    sd_last_ns_ = entered;
-    sd_notify(0, "WATCHDOG=1");
-  }
-#endif
   stats_.max_read_ns = std::max(stats_.max_read_ns, wall_.now_ns() - entered);
   const bool use_filtered = config_.filter.enabled && config_.filter.publish_filtered;
   const sim::State& published = use_filtered ? filtered_ : raw_;
-  if (legacy_) {
-    try {
-      legacy_->publish(static_cast<double>(t_ns) * 1e-9, published);
-    } catch (...) {  // a full or broken socket must not stop the control loop
-    }
-  }
+  if (legacy_) legacy_->post_state(static_cast<double>(t_ns) * 1e-9, published);
   return {published, limit_engaged_};
 }
 
 void RigBackend::write(double voltage) noexcept {
-  std::lock_guard lock(mutex_);
   last_write_ns_.store(hw_.clock->now_ns(), std::memory_order_relaxed);
-  if (legacy_) {
-    try {
-      const std::int64_t now = hw_.clock->now_ns();
-      const double legacy_voltage = legacy_->command_voltage(now);
-      const bool active = legacy_->client_active(now);
-      if (active) voltage = legacy_voltage;
-      legacy_in_control_ = active;
-      stats_.legacy_commands = legacy_->received();
-      stats_.legacy_malformed = legacy_->malformed();
-    } catch (...) {
-      legacy_in_control_ = false;
-    }
-  }
   if (state_.load() != BackendState::active || !std::isfinite(voltage)) voltage = 0.0;
-  if ((raw_.x > soft_limit_ && voltage > 0.0) || (raw_.x < -soft_limit_ && voltage < 0.0)) {
+  if (state_.load() == BackendState::fault && motor_.enabled()) motor_.disable();
+  // Homing drives to the switches on purpose, before x means anything: its own checks apply.
+  if (procedure_ != Procedure::homing &&
+      ((raw_.x > soft_limit_ && voltage > 0.0) || (raw_.x < -soft_limit_ && voltage < 0.0))) {
     voltage = 0.0;
     ++stats_.soft_limit_zeroed;
   }
   try {
-    applied_ = motor_.apply(voltage).applied_voltage;
+    const DutyCommand cmd = motor_.apply(voltage);
+    applied_ = cmd.applied_voltage;
+    driving_.store(motor_.enabled() && cmd.duty != 0.0, std::memory_order_relaxed);
   } catch (...) {
     latch_fault("writing the motor pins failed (PWM or GPIO error)");
   }
@@ -260,70 +260,59 @@ void RigBackend::check_motor_watchdog(std::int64_t now_ns) noexcept {
   if (config_.motor_timeout_s <= 0.0 || state_.load() != BackendState::active) return;
   const std::int64_t age = now_ns - last_write_ns_.load(std::memory_order_relaxed);
   if (age <= seconds_to_ns(config_.motor_timeout_s)) return;
-  std::lock_guard lock(mutex_);
-  if (applied_ == 0.0 && hw_.pwm->duty() == 0.0) return;  // nothing is driven: nothing to stop
-  char why[160];
-  std::snprintf(why, sizeof why, "motor watchdog: no command for %.3f s while driving (control thread stalled)",
-                static_cast<double>(age) * 1e-9);
-  latch_fault(why);
+  if (!driving_.load(std::memory_order_relaxed)) return;  // nothing is driven: nothing to stop
+  // The loop is stuck (or far too late): stop the motor from here, without touching its state.
+  hw_.enable->force_low();
+  watchdog_age_ns_.store(age);
+  BackendState expected = BackendState::active;
+  state_.compare_exchange_strong(expected, BackendState::fault);
 }
 
-Status RigBackend::home() {
-  const std::int64_t period = seconds_to_ns(config_.homing.period_s);
-  Homing h(config_.homing, config_.encoders.metres_per_count);
+void RigBackend::start_homing() {
   spdlog::info("rig: homing (find both switches, centre, wait for the pendulum to hang still)");
+  homed_ = false;
+  homing_ = {};
+  homing_run_.emplace(config_.homing, config_.encoders.metres_per_count);
+  procedure_ = Procedure::homing;
+  have_previous_ = false;
+}
+
+void RigBackend::finish_homing() noexcept {
+  procedure_ = Procedure::none;
   try {
-    std::lock_guard lock(mutex_);
-    motor_.disable();
-    motor_.enable();
-    std::int64_t t = hw_.clock->now_ns();
-    std::int64_t last_notify = t;
-    Homing::Phase logged = Homing::Phase::start;
-    while (!h.finished()) {
-      t += period;
-      hw_.clock->sleep_until_ns(t);
-      const Counts c = sample_pins();
-      const double v = h.step({t, c.cart, c.pendulum, c.left, c.right});
-      motor_.apply(v);
-      last_write_ns_.store(t, std::memory_order_relaxed);
-      if (h.phase() != logged) {
-        logged = h.phase();
-        spdlog::debug("rig: homing phase {}", Homing::name(logged));
-      }
-      if (t - last_notify > kNsPerS) {
-        last_notify = t;
-        keep_systemd_happy(Homing::name(h.phase()));
-      }
-    }
     motor_.apply(0.0);
-    if (!h.succeeded()) {
-      motor_.disable();
-      spdlog::error("rig: {}", h.failure());
-      return Status::error(Status::Code::unavailable, h.failure());
-    }
-    homing_ = h.result();
-    homed_ = true;
-    ++stats_.homings;
-    hard_limit_ = std::min(config_.homing.expected_half_length, homing_.half_length) - config_.hard_margin;
-    soft_limit_ = hard_limit_ - config_.soft_margin;
-    have_previous_ = false;
-  } catch (const std::exception& e) {
-    motor_.disable();
-    return Status::error(Status::Code::fault, std::string("homing aborted: ") + e.what());
+  } catch (...) {
   }
-  spdlog::info("rig: homed: track {:.4f} m between switches, x = 0 at count {:.1f}, theta = 0 at count {}",
-               2.0 * homing_.half_length, homing_.cart_zero_count, homing_.pendulum_zero_count);
-  return Status::success();
+  applied_ = 0.0;
+  driving_.store(false);
+  if (!homing_run_->succeeded()) {
+    try {
+      spdlog::error("rig: {}", homing_run_->failure());
+    } catch (...) {
+    }
+    latch_fault(homing_run_->failure().c_str());
+    return;
+  }
+  homing_ = homing_run_->result();
+  homed_ = true;
+  ++stats_.homings;
+  hard_limit_ = std::min(config_.homing.expected_half_length, homing_.half_length) - config_.hard_margin;
+  soft_limit_ = hard_limit_ - config_.soft_margin;
+  have_previous_ = false;
+  try {
+    spdlog::info("rig: homed: track {:.4f} m between switches, x = 0 at count {:.1f}, theta = 0 at count {}",
+                 2.0 * homing_.half_length, homing_.cart_zero_count, homing_.pendulum_zero_count);
+  } catch (...) {
+  }
 }
 
 Status RigBackend::activate() {
   if (state_.load() == BackendState::fault) return Status::error(Status::Code::fault, fault_reason());
   if (state_.load() == BackendState::active) return Status::success();
-  if (config_.homing.on_activate || !homed_) {
+  try {
     if (config_.homing.on_activate) {
-      const Status s = home();
-      if (!s.ok()) return s;
-    } else {
+      start_homing();
+    } else if (!homed_) {
       // No homing: the power-on position is x = 0 and the current angle theta = 0 (bench use).
       const Counts c = sample_pins();
       homing_.cart_zero_count = static_cast<double>(c.cart);
@@ -332,60 +321,64 @@ Status RigBackend::activate() {
       homed_ = true;
       spdlog::warn("rig: homing.on_activate is false: x = 0 and theta = 0 where the rig is now");
     }
-  }
-  {
-    std::lock_guard lock(mutex_);
     motor_.enable();
-    applied_ = 0.0;
-    last_write_ns_.store(hw_.clock->now_ns());
-    have_previous_ = false;
-    state_.store(BackendState::active);
+  } catch (const std::exception& e) {
+    motor_.disable();
+    procedure_ = Procedure::none;
+    return Status::error(Status::Code::fault, std::string("the rig did not start: ") + e.what());
   }
+  applied_ = 0.0;
+  last_write_ns_.store(hw_.clock->now_ns());
+  have_previous_ = false;
+  state_.store(BackendState::active);
   start_threads();
   return Status::success();
 }
 
+void RigBackend::log_statistics() noexcept {
+  if (stats_.ticks == logged_ticks_) return;
+  logged_ticks_ = stats_.ticks;
+  try {
+    const RigStatistics s = statistics();
+    spdlog::info("rig: {} ticks, {} overruns, latency max {:.3f} ms mean {:.3f} ms, jitter max {:.3f} ms, "
+                 "read() max {:.3f} ms, encoder errors cart {}/{}/{} pendulum {}/{}/{} "
+                 "(illegal/lost/dropped), soft-limit zeroed {}, faults {}, homings {}, resets {}",
+                 s.ticks, s.overruns, s.max_latency_ns * 1e-6, s.mean_latency_ns * 1e-6,
+                 s.max_jitter_ns * 1e-6, s.max_read_ns * 1e-6, s.cart.illegal, s.cart.redundant,
+                 s.cart.dropped, s.pendulum.illegal, s.pendulum.redundant, s.pendulum.dropped,
+                 s.soft_limit_zeroed, s.faults, s.homings, s.resets);
+  } catch (...) {
+  }
+}
+
 void RigBackend::deactivate() noexcept {
   stop_threads();
-  {
-    std::lock_guard lock(mutex_);
-    motor_.disable();
-    applied_ = 0.0;
-    if (state_.load() == BackendState::active) state_.store(BackendState::inactive);
-  }
-  if (stats_.ticks > 0) {
-    try {
-      const RigStatistics s = statistics();
-      spdlog::info("rig: {} ticks, {} overruns, latency max {:.3f} ms mean {:.3f} ms, jitter max {:.3f} ms, "
-                   "read() max {:.3f} ms, encoder errors cart {}/{}/{} pendulum {}/{}/{} "
-                   "(illegal/lost/dropped), soft-limit zeroed {}, faults {}",
-                   s.ticks, s.overruns, s.max_latency_ns * 1e-6, s.mean_latency_ns * 1e-6,
-                   s.max_jitter_ns * 1e-6, s.max_read_ns * 1e-6, s.cart.illegal, s.cart.redundant,
-                   s.cart.dropped, s.pendulum.illegal, s.pendulum.redundant, s.pendulum.dropped,
-                   s.soft_limit_zeroed, s.faults);
-    } catch (...) {
-    }
-  }
+  motor_.disable();
+  applied_ = 0.0;
+  driving_.store(false);
+  procedure_ = Procedure::none;
+  if (state_.load() == BackendState::active) state_.store(BackendState::inactive);
+  log_statistics();
 }
 
 Status RigBackend::clear_fault() {
   if (state_.load() != BackendState::fault) return Status::success();
   spdlog::warn("rig: clearing fault '{}': re-homing", fault_reason());
-  {
-    std::lock_guard lock(mutex_);
-    homed_ = false;
-    homing_ = {};
-  }
-  const Status s = home();
-  if (!s.ok()) return s;  // still in fault, with the old reason
-  {
-    std::lock_guard lock(mutex_);
-    fault_[0] = '\0';
+  try {
+    start_homing();
+    motor_.disable();
     motor_.enable();
-    applied_ = 0.0;
-    last_write_ns_.store(hw_.clock->now_ns());
-    state_.store(BackendState::active);
+  } catch (const std::exception& e) {
+    motor_.disable();
+    procedure_ = Procedure::none;
+    return Status::error(Status::Code::fault, std::string("re-homing could not start: ") + e.what());
   }
+  fault_[0] = '\0';
+  loop_fault_ = false;
+  watchdog_fault_counted_ = false;
+  applied_ = 0.0;
+  last_write_ns_.store(hw_.clock->now_ns());
+  state_.store(BackendState::active);
   start_threads();
   return Status::success();
 }
@@ -394,44 +387,91 @@ Status RigBackend::start_reset(const ResetRequest& request, ResetProgress& progr
   if (request.kind == ResetRequest::Kind::state)
     return Status::error(Status::Code::unsupported,
                          "the rig can only reset from rest (hanging, cart at x = 0), not to a given state");
+  reached = {raw_, limit_engaged_};
   // A reset is the explicit request that clears a latched fault (pendulum.v1 ResetRequest): the
-  // rig re-homes, which blocks, and refuses if the cause is still there.
+  // rig re-homes, over the next periods; a cause that is still there fails the homing again.
   if (state_.load() == BackendState::fault) {
     const Status cleared = clear_fault();
     if (!cleared.ok()) return cleared;
+    ++stats_.resets;
+    progress = ResetProgress::in_progress;
+    return Status::success();
   }
-  if (state_.load() != BackendState::active || !homed_)
-    return Status::error(Status::Code::unavailable, "the rig is not active (not homed yet)");
-  std::lock_guard lock(mutex_);
+  if (state_.load() != BackendState::active)
+    return Status::error(Status::Code::unavailable, "the rig is not active");
+  if (procedure_ != Procedure::none)
+    return Status::error(Status::Code::unavailable, std::string("the rig is busy: ") + reset_phase());
   reset_.start(prev_t_ns_);
+  procedure_ = Procedure::reset;
   ++stats_.resets;
   progress = ResetProgress::in_progress;
-  reached = {raw_, limit_engaged_};
   return Status::success();
 }
 
 ResetProgress RigBackend::reset_tick(const Sample& /*latest*/, double& voltage) noexcept {
-  std::lock_guard lock(mutex_);
+  voltage = 0.0;
   if (state_.load() != BackendState::active) {
-    voltage = 0.0;
+    procedure_ = Procedure::none;
     return ResetProgress::done;
   }
+  if (procedure_ == Procedure::homing) {
+    try {
+      const Counts& c = last_counts_;
+      voltage = homing_run_->step({prev_t_ns_, c.cart, c.pendulum, c.left, c.right});
+    } catch (...) {
+      latch_fault("homing aborted (out of memory)");
+      return ResetProgress::done;
+    }
+    if (!homing_run_->finished()) return ResetProgress::in_progress;
+    voltage = 0.0;
+    finish_homing();
+    return ResetProgress::done;
+  }
+  if (procedure_ != Procedure::reset) return ResetProgress::done;
   voltage = reset_.step(prev_t_ns_, raw_.x, raw_.xdot, raw_.theta, raw_.thetadot);
   if (!reset_.done()) return ResetProgress::in_progress;
   voltage = 0.0;
+  procedure_ = Procedure::none;
   if (reset_.timed_out()) {
     ++stats_.reset_timeouts;
-    spdlog::warn("rig: reset: not at rest after {:.0f} s (theta = {:.3f} rad, thetadot = {:.3f} rad/s); "
-                 "ready anyway", reset_.waited_s(), raw_.theta, raw_.thetadot);
+    try {
+      spdlog::warn("rig: reset: not at rest after {:.0f} s (theta = {:.3f} rad, thetadot = {:.3f} rad/s); "
+                   "ready anyway", reset_.waited_s(), raw_.theta, raw_.thetadot);
+    } catch (...) {
+    }
   }
   return ResetProgress::done;
 }
 
+const char* RigBackend::reset_phase() const noexcept {
+  switch (procedure_) {
+    case Procedure::homing: return homing_phase(homing_run_->phase());
+    case Procedure::reset:
+      return reset_.phase() == ResetSequencer::Phase::centre ? "reset: centring the cart"
+                                                             : "reset: waiting for the pendulum to hang still";
+    case Procedure::none: break;
+  }
+  return nullptr;
+}
+
+bool RigBackend::poll_external_command(ExternalCommand& out) noexcept {
+  if (!legacy_) return false;
+  int pwm = 0;
+  const std::uint64_t serial = legacy_->newest_command(pwm);
+  if (serial == 0) return false;
+  out.serial = serial;
+  out.voltage = legacy_pwm_to_voltage(config_.motor, pwm);
+  return true;
+}
+
 RigStatistics RigBackend::statistics() const {
-  std::lock_guard lock(mutex_);
   RigStatistics s = stats_;
   s.cart = cart_->read();
   s.pendulum = pendulum_->read();
+  if (legacy_) {
+    s.legacy_commands = legacy_->received();
+    s.legacy_malformed = legacy_->malformed();
+  }
   return s;
 }
 
@@ -443,19 +483,11 @@ void RigBackend::start_threads() {
   if (hw_.simulated || config_.motor_timeout_s <= 0.0 || watchdog_running_.exchange(true)) return;
   watchdog_ = std::thread([this] {
     MonotonicClock clock;
-    std::int64_t next = clock.now_ns(), last_log = next;
+    std::int64_t next = clock.now_ns();
     while (watchdog_running_.load()) {
       next += 10'000'000;
       clock.sleep_until_ns(next);
       check_motor_watchdog(hw_.clock->now_ns());
-      if (next - last_log > 60 * kNsPerS) {
-        last_log = next;
-        const RigStatistics s = statistics();
-        spdlog::info("rig: {} ticks, {} overruns, latency max {:.3f} ms, jitter max {:.3f} ms, encoder "
-                     "errors {} cart / {} pendulum", s.ticks, s.overruns, s.max_latency_ns * 1e-6,
-                     s.max_jitter_ns * 1e-6, s.cart.illegal + s.cart.redundant + s.cart.dropped,
-                     s.pendulum.illegal + s.pendulum.redundant + s.pendulum.dropped);
-      }
     }
   });
 }

@@ -1,6 +1,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <spdlog/spdlog.h>
+
 #include "pendulum/lli/hw/rig_backend.hpp"
 #include "pendulum/lli/twin.hpp"
 
@@ -113,8 +115,14 @@ RigConfig read_rig_config(ConfigSection s) {
     auto h = s.child("homing");
     HomingConfig& k = c.homing;
     k.on_activate = h.get<bool>("on_activate", k.on_activate);
+    if (h.has("period_s")) {
+      // Homing used to run its own 1 kHz loop; it is now stepped by the control loop's ticks.
+      (void)h.get<double>("period_s", 0.0);
+      spdlog::warn("{}: {}.homing.period_s is ignored (homing advances once per {}.dt); remove it",
+                   s.file(), s.path(), s.path());
+    }
     for (auto [key, field] :
-         {std::pair{"period_s", &k.period_s}, {"fast_voltage", &k.fast_voltage},
+         {std::pair{"fast_voltage", &k.fast_voltage},
           {"slow_voltage", &k.slow_voltage}, {"backoff", &k.backoff},
           {"seek_timeout_s", &k.seek_timeout_s}, {"centre_gain", &k.centre_gain},
           {"centre_min_voltage", &k.centre_min_voltage}, {"centre_max_voltage", &k.centre_max_voltage},

@@ -60,6 +60,10 @@ std::unique_ptr<Backend> make_rig_backend(const YAML::Node& section, const Backe
   if (!ctx.real_time && !(c.hardware == "simulated" && c.simulated_lockstep))
     throw ConfigError(ctx.config_file + ": lockstep mode needs " + ctx.section +
                       ".hardware: simulated (with simulated.lockstep: true); the real rig runs in real time");
+  if (!ctx.real_time && c.legacy.enabled)
+    throw ConfigError(ctx.config_file + ": " + ctx.section +
+                      ".legacy.enabled needs mode: real_time (legacy clients drive the motor between "
+                      "the daemon's ticks)");
   return hw::make_rig(c);
 }
 

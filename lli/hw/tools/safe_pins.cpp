@@ -56,12 +56,25 @@ int main(int argc, char** argv) {
     }
   }
   YAML::Node rig;
+  std::string backend = "rig", hardware = "gpio";
   if (!file.empty()) {
     try {
-      rig = YAML::LoadFile(file)["rig"];
+      const YAML::Node root = YAML::LoadFile(file);
+      rig = root["rig"];
+      backend = get<std::string>(root, "backend", "twin");  // the daemon's default
+      hardware = get<std::string>(rig, "hardware", hardware);
     } catch (const YAML::Exception& e) {
       std::fprintf(stderr, "pendulum-lli-safe-pins: %s: %s (using the default pins)\n", file.c_str(), e.what());
     }
+  }
+  // Only the real rig has pins. Anything but a readable "twin" or "simulated" (no file, an
+  // unreadable one) is treated as the real rig: forcing pins that do not exist fails loudly,
+  // which is safer than skipping pins that do.
+  if (backend == "twin" || hardware == "simulated") {
+    std::printf("pendulum-lli-safe-pins: %s: %s, no motor pins to make safe\n",
+                file.empty() ? "(no config)" : file.c_str(),
+                backend == "twin" ? "backend: twin" : "rig.hardware: simulated");
+    return 0;
   }
   const YAML::Node pins = rig ? rig["pins"] : YAML::Node();
   const YAML::Node pwm = rig ? rig["pwm"] : YAML::Node();

@@ -96,7 +96,8 @@ class Backend {
   virtual BackendState state() const = 0;
   virtual std::string fault_reason() const = 0;  // empty unless state() == fault
 
-  // Lifecycle. activate() may block (the rig may home); it is called before the daemon serves.
+  // Lifecycle. activate() never blocks: a backend that must prepare first (the rig homes) starts
+  // that as a multi-period procedure (reset_phase() below), which the daemon then drives.
   virtual Status activate() = 0;           // inactive -> active
   virtual void deactivate() noexcept = 0;  // any -> inactive, motor at 0 V on return
   virtual Status clear_fault() = 0;        // fault -> active if the cause is gone
@@ -112,6 +113,23 @@ class Backend {
     voltage = 0.0;
     return ResetProgress::done;
   }
+  // While a multi-period procedure runs (a reset in progress, or homing that activate() started),
+  // what it is doing, e.g. "homing: seek_left_fast" (a static string, for the log and the service
+  // status); nullptr otherwise. After activate() a non-null phase makes the daemon drive
+  // reset_tick() every period as for a reset, serve observers meanwhile and refuse control
+  // requests with ERROR_CODE_UNAVAILABLE; it becomes ready when reset_tick() returns done.
+  virtual const char* reset_phase() const noexcept { return nullptr; }
+
+  // A command that reached the backend outside the protocol (the rig's legacy pendule_pi port),
+  // fetched by the daemon once per real-time tick. The daemon treats its source as one more
+  // controller: it takes the lease only when the lease is free, its commands are subject to the
+  // watchdog and the lease timeout, and they are ignored while anyone else holds the lease.
+  // `serial` grows with every new command. Real-time safe (no allocation, no blocking).
+  struct ExternalCommand {
+    std::uint64_t serial = 0;
+    double voltage = 0.0;
+  };
+  virtual bool poll_external_command(ExternalCommand& /*out*/) noexcept { return false; }
 
   // The real-time part: no allocation, no blocking, bounded time (well under dt/10).
   // read(): the twin integrates the held voltage over tick.periods * dt; the rig samples.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "pendulum/lli/backend.hpp"
+#include "pendulum/lli/supervisor.hpp"
 #include "pendulum/v1/lli.pb.h"
 
 namespace pendulum::lli {
@@ -55,6 +56,7 @@ struct DaemonStats {
   std::int64_t max_tick_latency_ns = 0;
   std::uint64_t commands_superseded = 0;  // real time: a newer command arrived before any tick
   std::uint64_t permission_denied = 0;    // reset/step from an observe-only client
+  std::uint64_t external_ignored = 0;     // legacy-port commands while another client held the lease
 };
 
 // A reply that waited for a tick (real-time steps, multi-period resets): to `peer`.
@@ -93,6 +95,15 @@ class Daemon {
   void shutdown() noexcept;                // 0 V, backend deactivated; idempotent
 
   void record_scheduler(std::uint64_t overruns, std::int64_t max_latency_ns);
+  // The service manager (systemd): READY=1 once the backend's start-up procedure (the rig's
+  // homing) has ended, STATUS= whenever what the daemon does changes (homing, serving, fault, who
+  // holds the lease), WATCHDOG=1 at most every watchdog_ns()/4 while the loop progresses: from
+  // tick() in real time, from handle() and the idle loop's expire_lease() in lockstep. A stalled
+  // loop sends nothing, so the service manager's watchdog catches it. Not owned; may be null.
+  void set_supervisor(Supervisor* supervisor) { supervisor_ = supervisor; }
+  bool ready() const { return ready_sent_; }
+  const std::string& service_status() const { return status_text_; }
+  bool resetting() const { return resetting_; }
   void set_telemetry_endpoint(std::string endpoint) { config_.telemetry_endpoint = std::move(endpoint); }
 
   const DaemonConfig& config() const { return config_; }
@@ -130,6 +141,13 @@ class Daemon {
   void serialize_observation(std::uint64_t id, std::string& out);
   void publish(const Observation& o);
   void answer_pending(std::vector<Pending>& pending);
+  void answer_pending_error(std::vector<Pending>& pending, pendulum::v1::ErrorCode code,
+                            const std::string& message);
+  void grant_lease(std::string_view peer);
+  bool run_reset_now();  // lockstep: the backend's multi-period procedure, to its end in plant time
+  void take_external_command(std::int64_t now_ns);
+  void supervise(std::int64_t now_ns);
+  void update_service_status();
 
   DaemonConfig config_;
   std::unique_ptr<Backend> backend_;
@@ -149,7 +167,8 @@ class Daemon {
   std::uint64_t command_sequence_ = 0;
   bool watchdog_active_ = false;
 
-  bool resetting_ = false;
+  bool resetting_ = false;  // a multi-period reset (or the backend's start-up homing) runs
+  bool reset_finished_ = false;  // ... and reset_tick() said done: the next tick answers
   std::vector<Pending> pending_reset_, pending_steps_;
   std::vector<DeferredReply> deferred_;
 
@@ -159,6 +178,25 @@ class Daemon {
   Observation last_{};
   bool fault_noted_ = false;
   bool shut_down_ = false;
+
+  // Legacy-port commands (Backend::poll_external_command).
+  std::uint64_t external_serial_ = 0;
+  bool external_refusal_logged_ = false;
+
+  // The service manager.
+  Supervisor* supervisor_ = nullptr;
+  bool ready_sent_ = false;
+  std::int64_t last_ping_ns_ = 0;
+  bool pinged_ = false;
+  struct ServiceState {
+    int activity = -1;  // 0 resetting, 1 fault, 2 serving
+    const char* phase = nullptr;
+    std::uint64_t lease_serial = 0;
+    bool operator==(const ServiceState&) const = default;
+  };
+  ServiceState service_{};
+  std::uint64_t lease_serial_ = 0;  // counts lease changes
+  std::string status_text_;
 
   bool telemetry_ready_ = false;
   std::string telemetry_;

@@ -9,8 +9,10 @@
 //   -> x = 0 at (c_L + c_R)/2 -> drive there -> motor off, wait until the pendulum hangs still
 //   (its count spreads over at most `still_counts` for `hold_s`; refused after `max_wait_s`)
 //   -> theta = 0 at that count.
-// The slow approach bounds the error of each end to the distance covered in one homing period,
-// well under one count at the default speeds.
+// It is stepped once per control period (the daemon's ticks), so each end is found late by up to
+// the distance the slow approach covers in one period (~1.3 mm at 1.6 V and dt = 50 ms on the
+// paper's cart); both ends are approached outwards at the same speed, so the middle's error is
+// only the difference of the two, and the half length is over-estimated by at most that much.
 #include <cstdint>
 #include <string>
 
@@ -18,7 +20,6 @@ namespace pendulum::lli::hw {
 
 struct HomingConfig {
   bool on_activate = true;       // home when the daemon activates the backend
-  double period_s = 0.001;       // homing loop period (it runs outside the control loop)
   double fast_voltage = 3.0;     // V, seeking a switch
   double slow_voltage = 1.6;     // V, the final approach (above the dry-friction threshold)
   double backoff = 0.02;         // m, back off a switch before the slow approach

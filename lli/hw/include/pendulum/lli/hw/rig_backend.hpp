@@ -5,13 +5,16 @@
 //   soft limit   |x| > soft limit: outward commands are zeroed (the daemon has its own, inside);
 //   hard limit   |x| > hard limit or a switch closed while active: latched FAULT, enable low,
 //                state still published; cleared only by clear_fault(), which re-homes;
-//   motor watchdog  no write() for motor_timeout_s (the control thread stalled): FAULT;
+//   motor watchdog  no write() for motor_timeout_s (the control thread stalled): its own thread
+//                drives enable low and latches FAULT;
 //   exits        deactivate(), the destructor, fatal signals and exit() drive enable low
 //                (safe_stop.hpp); the enable line is the first pin set low when opening.
+// Homing (after activate() and when clear_fault() re-homes) and the between-episode reset are
+// state machines stepped by reset_tick() once per control period: nothing here sleeps or blocks
+// the daemon's loop. read()/write() share no lock with any thread and allocate nothing.
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -76,7 +79,8 @@ struct RigConfig {
   int encoder_priority = 0;
   // The original pendule_pi ASCII ports (off by default). While a legacy client has sent a valid
   // command within legacy.max_idle_s it drives the motor, as the original's only client did; the
-  // rig's own soft/hard limits still apply, the daemon's lease and watchdog do not.
+  // rig's own soft/hard limits apply, and the daemon treats it as one more controller: it takes
+  // the lease only when free, and the daemon's watchdog and lease timeout hold for it.
   LegacyBridgeConfig legacy;
   SimRigConfig simulated;         // hardware: simulated
   bool simulated_lockstep = true; // the simulated rig can advance exactly one dt per request
@@ -139,21 +143,23 @@ class RigBackend final : public Backend {
   Status clear_fault() override;
   Status start_reset(const ResetRequest& request, ResetProgress& progress, Sample& reached) override;
   ResetProgress reset_tick(const Sample& latest, double& voltage) noexcept override;
+  const char* reset_phase() const noexcept override;
+  bool poll_external_command(ExternalCommand& out) noexcept override;
   Sample read(const Tick& tick) noexcept override;
   void write(double voltage) noexcept override;
   double applied_voltage(double /*written*/) const noexcept override { return applied_; }
 
-  // Blocking homing on the hardware clock; activate() and clear_fault() call it.
-  Status home();
   bool homed() const { return homed_; }
+  bool homing() const { return procedure_ == Procedure::homing; }
   const HomingResult& homing_result() const { return homing_; }
   double applied_voltage() const { return applied_; }   // after limits and saturation
   const sim::State& raw_state() const { return raw_; }
   const sim::State& filtered_state() const { return filtered_; }
-  RigStatistics statistics() const;
+  RigStatistics statistics() const;  // the daemon's thread only, like every call but the next
   double soft_limit() const { return soft_limit_; }
   double hard_limit() const { return hard_limit_; }
-  // The motor watchdog's check, called by its thread every few ms (tests call it directly).
+  // The motor watchdog's check, called by its thread every 10 ms (tests call it directly). It
+  // touches only atomics and the enable line's force_low().
   void check_motor_watchdog(std::int64_t now_ns) noexcept;
   SimRig* simulated_rig() { return hw_.simulated; }
   const LegacyBridge* legacy_bridge() const { return legacy_.get(); }
@@ -163,9 +169,13 @@ class RigBackend final : public Backend {
     std::int64_t cart = 0, pendulum = 0;
     bool left = false, right = false;
   };
+  enum class Procedure { none, homing, reset };
   Counts sample_pins();
   void measure(std::int64_t t_ns, const Counts& c, bool first);
   void latch_fault(const char* reason) noexcept;  // copies into a fixed buffer: no allocation
+  void start_homing();
+  void finish_homing() noexcept;
+  void log_statistics() noexcept;
   void start_threads();
   void stop_threads() noexcept;
 
@@ -176,11 +186,19 @@ class RigBackend final : public Backend {
   std::unique_ptr<Encoder> cart_, pendulum_;
   std::optional<Butterworth4> f_x_, f_theta_, f_xdot_, f_thetadot_;
 
+  // Written by the loop; the motor watchdog thread only CASes active -> fault (then
+  // watchdog_age_ns_ says why) after forcing the enable line low.
   std::atomic<BackendState> state_{BackendState::inactive};
-  mutable std::mutex mutex_;  // motor and fault text: the watchdog thread may latch a fault
   char fault_[256] = {0};
+  bool loop_fault_ = false;      // fault_ holds the reason; else the motor watchdog latched it
+  bool watchdog_fault_counted_ = false;
+  std::atomic<std::int64_t> watchdog_age_ns_{0};
+  std::atomic<bool> driving_{false};  // the motor gets a non-zero duty
   int safe_stop_ = -1;
 
+  Procedure procedure_ = Procedure::none;
+  std::optional<Homing> homing_run_;
+  Counts last_counts_{};
   bool homed_ = false;
   HomingResult homing_{};
   double hard_limit_, soft_limit_;
@@ -203,13 +221,10 @@ class RigBackend final : public Backend {
 
   ResetSequencer reset_;
   RigStatistics stats_;
+  std::uint64_t logged_ticks_ = 0;  // statistics are logged once per activation
 
   std::unique_ptr<zmq::context_t> legacy_context_;
   std::unique_ptr<LegacyBridge> legacy_;
-  bool legacy_in_control_ = false;
-
-  // systemd's watchdog is fed from read(): it proves the control loop itself is alive.
-  std::int64_t sd_watchdog_interval_ns_ = 0, sd_last_ns_ = 0;
 
   std::atomic<bool> watchdog_running_{false};
   std::thread watchdog_;
