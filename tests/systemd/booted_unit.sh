@@ -73,7 +73,12 @@ for _ in $(seq 100); do
 done
 if [ -z "$C" ]; then tail -5 "$D/boot.log"; skip "systemd-nspawn could not boot a container here"; fi
 inside() { nsenter -t "$C" -a "$@"; }
-state="$(inside timeout 60 systemctl is-system-running --wait 2>/dev/null || true)"
+state=""
+for _ in $(seq 120); do  # the bus appears a moment after PID 1
+  state="$(inside timeout 60 systemctl is-system-running --wait 2>/dev/null || true)"
+  case "$state" in running|degraded) break;; esac
+  sleep 0.5
+done
 say "container up: $state"
 case "$state" in running|degraded) ;; *) tail -20 "$D/boot.log"; echo "FAILED: the container did not boot"; exit 1;; esac
 
@@ -122,12 +127,13 @@ with pendulum_lli.Client('$endpoint', timeout_ms=5000, name='booted-test') as c:
     sys.exit(0 if info.dt > 0 else 1)"
   since="$(inside date +%s)"
   inside systemctl stop "$unit"
-  log="$(journal_since "$since")"
+  log="$(inside journalctl --no-pager -o cat --since "@$since" 2>/dev/null)"
   check "stop: inactive, not failed" bash -c "[ '$(prop ActiveState)' = inactive ] && [ '$(prop Result)' = success ]"
-  local post; post="$(prop ExecStopPost)"
-  check "stop: ExecStopPost succeeded" bash -c 'printf "%s\n" "$1" | grep -q "status=0[/ ;]"' _ "$post"
+  # systemd logs "Control process exited, code=..., status=..." for a failing ExecStopPost (and the
+  # Result above would not be success); a successful one only shows in its own output.
+  check "stop: ExecStopPost succeeded (its line logged, no failing control process)" \
+    bash -c 'printf "%s\n" "$1" | grep -q "no motor pins to make safe" && ! printf "%s\n" "$1" | grep -q "Control process exited"' _ "$log"
   check "stop: the daemon's safe-stop line is in the journal" bash -c 'printf "%s\n" "$1" | grep -q "stopped; motor at 0 V"' _ "$log"
-  check "stop: pendulum-lli-safe-pins ran" bash -c 'printf "%s\n" "$1" | grep -q "no motor pins to make safe"' _ "$log"
 
   check "start again" inside timeout 120 systemctl start "$unit"
   pid="$(prop MainPID)"; local n; n="$(prop NRestarts)"

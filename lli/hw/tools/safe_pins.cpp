@@ -60,9 +60,11 @@ int main(int argc, char** argv) {
   if (!file.empty()) {
     try {
       const YAML::Node root = YAML::LoadFile(file);
-      rig = root["rig"];
       backend = get<std::string>(root, "backend", "twin");  // the daemon's default
-      hardware = get<std::string>(rig, "hardware", hardware);
+      if (root["rig"]) {  // (assigning an absent node would throw)
+        rig = root["rig"];
+        hardware = get<std::string>(rig, "hardware", hardware);
+      }
     } catch (const YAML::Exception& e) {
       std::fprintf(stderr, "pendulum-lli-safe-pins: %s: %s (using the default pins)\n", file.c_str(), e.what());
     }
