@@ -91,9 +91,10 @@ rig:
     thetadot_tolerance: 0.1
     hold_s: 1.0
     max_wait_s: 180      # then "ready" anyway, with a warning in the log
-  legacy:                # the original pendule_pi ASCII ports, for the authors' scripts
+  legacy:                # the original pendule_pi ASCII ports, for the authors' scripts (real time;
+                         # a legacy client is one more controller: lease, watchdog)
     enabled: false
     host: 127.0.0.1      # the original bound every interface ("*"), without authentication
     state_port: 10001    # PUB "t x theta xdot thetadot"
     command_port: 10002  # SUB: an integer PWM in +-255
-    max_idle_s: 1.0
+    max_idle_s: 1.0      # the daemon's watchdog stops a silent legacy client sooner (watchdog.ticks)
