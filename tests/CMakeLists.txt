@@ -6,3 +6,6 @@ foreach(component sim proto lli agents qlearn dqn rig studies reliability)
     add_subdirectory(${component})
   endif()
 endforeach()
+
+# Python: PendulumEnv against the C++ task, the tutorial agent, the dashboard in a real browser.
+add_subdirectory(python)

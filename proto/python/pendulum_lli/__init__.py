@@ -1,9 +1,14 @@
-"""Python client of pendulum-lli: the pendulum.v1 protocol over ZeroMQ (see proto/README.md).
+"""Python client of pendulum-lli: the pendulum.v1 protocol over ZeroMQ (see proto/README.md), and
+PendulumEnv, the Gymnasium-style environment of the swing-up task over the daemon.
 
-Needs Debian's python3-zmq and python3-protobuf, and the generated module pendulum/v1/lli_pb2.py
-(built into <build>/python; put that folder on PYTHONPATH).
+Needs Debian's python3-zmq and python3-protobuf (and python3-numpy for PendulumEnv). The generated
+module pendulum/v1/lli_pb2.py is found by itself (the build folder, or protoc; see _proto.py).
 
-    with Client("tcp://127.0.0.1:10010") as c:
+    with PendulumEnv("tcp://127.0.0.1:10010") as env:      # the task, as the C++ agents see it
+        obs, info = env.reset(seed=1)
+        obs, reward, terminated, truncated, info = env.step(2)
+
+    with Client("tcp://127.0.0.1:10010") as c:             # the bare protocol
         info = c.hello()
         obs = c.reset()                 # takes the controller lease
         obs = c.step(action_index=2)    # 0 = -U, 1 = 0 V, 2 = +U
@@ -11,24 +16,44 @@ Needs Debian's python3-zmq and python3-protobuf, and the generated module pendul
 CURVE (a daemon with security.curve: true): pass curve=CurveKeys.from_files(server_pub, my_key),
 or set PENDULUM_LLI_SERVER_KEY (the daemon's .pub) and PENDULUM_LLI_CLIENT_KEY (our .key from
 `pendulum-lli keygen`), which every Client and Observer picks up by default.
+
+A KeyboardInterrupt (Ctrl-C) that lands in any wait for the daemon propagates at once and leaves
+the Client consistent: a reply that arrives later is recognised by its request_id and skipped.
 """
-import math
 import os
 
 import zmq
 
-from pendulum.v1 import lli_pb2
+from ._proto import lli_pb2
 
 PROTOCOL_VERSION = lli_pb2.PROTOCOL_VERSION_1
 
 
 class LliError(RuntimeError):
-    """The daemon answered with an Error (code_name e.g. 'ERROR_CODE_BUSY'), or timed out."""
+    """The daemon answered with an Error (code_name e.g. 'ERROR_CODE_BUSY'), or timed out
+    (code -1, 'TIMEOUT')."""
 
     def __init__(self, code, code_name, message):
         super().__init__(f"{code_name}: {message}")
         self.code = code
         self.code_name = code_name
+        self.detail = message
+
+
+class LeaseBusyError(LliError):
+    """ERROR_CODE_BUSY: another client holds the controller lease (observing is still allowed)."""
+
+
+class LeaseLostError(LliError):
+    """ERROR_CODE_NOT_LEASE_HOLDER: no lease (never taken, released, timed out or lost)."""
+
+
+class FaultError(LliError):
+    """ERROR_CODE_FAULT: the backend latched a fault (the motor is off); the message says which."""
+
+
+_ERRORS = {"ERROR_CODE_BUSY": LeaseBusyError, "ERROR_CODE_NOT_LEASE_HOLDER": LeaseLostError,
+           "ERROR_CODE_FAULT": FaultError}
 
 
 class CurveKeys:
@@ -132,8 +157,8 @@ class Client:
         while 0 < reply.request_id < env.request_id:  # a late reply to a request that timed out
             reply.ParseFromString(self._receive())
         if reply.HasField("error"):
-            raise LliError(reply.error.code, lli_pb2.ErrorCode.Name(reply.error.code),
-                           reply.error.message)
+            name = lli_pb2.ErrorCode.Name(reply.error.code)
+            raise _ERRORS.get(name, LliError)(reply.error.code, name, reply.error.message)
         return reply
 
     def hello(self):
@@ -193,23 +218,28 @@ class Observer:
         self._socket.close(0)
 
 
-# The task of paper.md §2, for examples (agents use the C++ sim::Task).
-X_MAX = 0.36
-X0 = math.sqrt(2.0 / 5.0)
-EPISODE_STEPS = 800
-OUT_OF_TRACK_PENALTY = -400.0
+# The task, for scripts that drive the Client directly (PendulumEnv does all of this itself).
+from . import task  # noqa: E402
+from .task import TaskConfig  # noqa: E402
+
+X_MAX = task.TaskConfig.x_max
+X0 = task.TaskConfig.x0
+EPISODE_STEPS = task.TaskConfig.episode_steps
+OUT_OF_TRACK_PENALTY = task.TaskConfig.out_of_track_penalty
 
 
 def agent_observation(obs):
     """(x, xdot, cos theta, sin theta, thetadot), what the paper's agents see."""
     s = obs.state
-    return (s.x, s.xdot, math.cos(s.theta), math.sin(s.theta), s.thetadot)
+    return task.observe_exact((s.x, s.xdot, s.theta, s.thetadot))
 
 
 def reward(obs):
-    """r = (1 - cos theta)/2 - (x/x0)^2 with x clipped to the track, and whether the episode ends."""
+    """The task's step reward of an Observation (-400 added off the track), and whether the
+    episode terminates there."""
     s = obs.state
-    x = max(-X_MAX, min(X_MAX, s.x))
-    r = 0.5 * (1.0 - math.cos(s.theta)) - (x / X0) ** 2
-    off_track = abs(s.x) > X_MAX
-    return (r + OUT_OF_TRACK_PENALTY if off_track else r), off_track
+    r, terminated, _ = task.evaluate(task.TaskConfig(), (s.x, s.xdot, s.theta, s.thetadot), 1)
+    return r, terminated
+
+
+from .env import ENV_ID, PendulumEnv  # noqa: E402

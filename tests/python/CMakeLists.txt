@@ -1,0 +1,19 @@
+# The Python side for users: PendulumEnv (proto/python/pendulum_lli), the tutorial agent
+# (docs/examples/), the dashboard (scripts/dashboard.py). Debian's interpreter, not whatever
+# python3 is on PATH; PENDULUM_BUILD_DIR points the package at this build's generated module.
+if(NOT TARGET pendulum-lli)
+  return()
+endif()
+set(_py /usr/bin/python3)
+set(_env "PYTHONPATH=${PENDULUM_SOURCE_ROOT}/proto/python" "PENDULUM_BUILD_DIR=${CMAKE_BINARY_DIR}")
+
+# The C++ environment (agents/env) driven by a given action sequence: the reference side.
+add_executable(task_trajectory task_trajectory.cpp)
+target_link_libraries(task_trajectory PRIVATE pendulum::env)
+
+add_test(NAME "python: PendulumEnv equals the C++ environment step for step (lockstep twin)"
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/env_equality_test.py $<TARGET_FILE:pendulum-lli>
+                 ${PENDULUM_SOURCE_ROOT}/config/lli-sim.yaml $<TARGET_FILE:task_trajectory>
+                 ${CMAKE_CURRENT_BINARY_DIR}/equality)
+set_tests_properties("python: PendulumEnv equals the C++ environment step for step (lockstep twin)"
+                     PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 600)
