@@ -2,7 +2,7 @@
 """Example: connect to pendulum-lli, reset, run a bang-bang swing-up policy for one episode and
 print the normalised return (episode return / 800, the paper's plotted quantity).
 
-    PYTHONPATH=<build>/python:proto/python /usr/bin/python3 proto/python/lli_bang_bang.py \
+    /usr/bin/python3 proto/python/lli_bang_bang.py \
         --endpoint tcp://127.0.0.1:10010
 """
 import argparse

@@ -17,3 +17,26 @@ add_test(NAME "python: PendulumEnv equals the C++ environment step for step (loc
                  ${CMAKE_CURRENT_BINARY_DIR}/equality)
 set_tests_properties("python: PendulumEnv equals the C++ environment step for step (lockstep twin)"
                      PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 600)
+
+add_test(NAME "python: PendulumEnv API, leases, watchdog, Ctrl-C, module lookup"
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/env_unit_test.py $<TARGET_FILE:pendulum-lli>
+                 ${PENDULUM_SOURCE_ROOT})
+set_tests_properties("python: PendulumEnv API, leases, watchdog, Ctrl-C, module lookup"
+                     PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 300)
+
+add_test(NAME "python: tutorial agent beats the random policy (reduced budget)"
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/tutorial_test.py $<TARGET_FILE:pendulum-lli>
+                 ${PENDULUM_SOURCE_ROOT}/config/lli-sim.yaml
+                 ${PENDULUM_SOURCE_ROOT}/docs/examples/sarsa_lambda_agent.py ${CMAKE_CURRENT_BINARY_DIR}/tutorial)
+set_tests_properties("python: tutorial agent beats the random policy (reduced budget)"
+                     PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 900)
+
+# Headless Chromium; skipped (exit 77, with the reason) only where it cannot run.
+if(TARGET pendulum-dqn)
+  add_test(NAME "python: dashboard in a real browser (live angle, curves, fault)"
+           COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_browser_test.py $<TARGET_FILE:pendulum-lli>
+                   $<TARGET_FILE:pendulum-dqn> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/dashboard
+                   --screenshot ${CMAKE_CURRENT_BINARY_DIR}/dashboard/dashboard.png)
+  set_tests_properties("python: dashboard in a real browser (live angle, curves, fault)"
+                       PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+endif()

@@ -11,10 +11,12 @@ truncation, reset modes and measurement noise, and the same random streams for t
 (tests/python/env_equality_test.py compares the two over the lockstep twin).
 
 Against a real-time daemon (twin or rig) each step is answered at the daemon's next tick, so the
-environment keeps the daemon's time: `info["t"]` counts ticks since the reset, `info["missed_ticks"]`
-the deadlines the daemon missed since the previous step. Watchdog events, faults, the soft limit
-and a lost lease are reported, never hidden:
-  - info["watchdog_fired"]: the daemon zeroed the motor because our command came too late;
+environment keeps the daemon's time: `info["t"]` counts ticks since the reset, `info["ticks_skipped"]`
+the ticks that passed since the previous step without a command of ours (the agent was slower than
+dt, or the daemon missed deadlines). Watchdog events, faults, the soft limit and a lost lease are
+reported, never hidden:
+  - info["watchdog_fired"]: the daemon zeroed the motor (our command came more than
+    watchdog_ticks ticks late); counted in env.watchdog_events;
   - info["fault"]: the backend latched a fault (0 V); the episode is truncated and the next reset
     tries to clear it (FaultError if it cannot);
   - LeaseLostError from step(): the daemon took our lease (silence longer than its lease timeout,
@@ -103,7 +105,7 @@ class PendulumEnv(_EnvBase):
         self._return = 0.0
         self._start_sequence = self._last_sequence = 0
         self.watchdog_events = 0   # over the environment's life
-        self.missed_ticks = 0
+        self.ticks_skipped = 0
         self.faults = 0
 
     # ---- Gymnasium API ----
@@ -154,7 +156,11 @@ class PendulumEnv(_EnvBase):
         self._pending_noise_seed = None
         self._steps = 0
         self._return = 0.0
-        self._start_sequence = self._last_sequence = reply.sequence
+        # The reset's observation and the first step's carry the same period number (the
+        # period the episode starts in): step k is answered in period start + k - 1 if no tick
+        # passed without a command of ours.
+        self._start_sequence = reply.sequence
+        self._last_sequence = reply.sequence - 1
         state = _state(reply)
         obs = self._random.observe(self.task, state, self.dt)
         self._in_episode = True
@@ -260,18 +266,23 @@ class PendulumEnv(_EnvBase):
 
     def _info(self, reply, state, steps):
         f = reply.flags
-        missed = max(0, reply.sequence - self._last_sequence - 1) if steps else 0
-        self._last_sequence = reply.sequence
-        self.missed_ticks += missed
-        self.watchdog_events += int(f.watchdog_fired)
+        skipped = 0
+        if steps:
+            skipped = max(0, reply.sequence - self._last_sequence - 1)
+            self._last_sequence = reply.sequence
+        # Our previous command was applied for at most watchdog_ticks ticks; a longer gap means
+        # the watchdog held 0 V in between, even if this tick's flags no longer say so.
+        watchdog = f.watchdog_fired or (not self.lockstep and skipped >= max(1, self.daemon.watchdog_ticks))
+        self.ticks_skipped += skipped
+        self.watchdog_events += int(watchdog)
         self.faults += int(f.fault_latched)
         return {
             "state": state,                          # (x, xdot, theta, thetadot) as the daemon has it
             "applied_voltage": reply.applied_voltage,
             "sequence": reply.sequence,
-            "t": (reply.sequence - self._start_sequence) * self.dt,  # daemon time since the reset
-            "missed_ticks": missed,
-            "watchdog_fired": f.watchdog_fired,
+            "t": (reply.sequence - self._start_sequence + 1) * self.dt if steps else 0.0,  # daemon time
+            "ticks_skipped": skipped,
+            "watchdog_fired": watchdog,
             "fault": f.fault_latched,
             "limit_reached": f.limit_reached,
             "clipped_command": f.clipped_command,
