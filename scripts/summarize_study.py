@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Summarise a study: a Markdown table beside the paper's scores, and the paper-style figures.
 
-  summarize_study.py config/studies/voltage.yaml [--out runs/studies] [--docs docs/results/studies]
+  summarize_study.py config/studies/voltage.yaml [--out runs/studies] [--seeds 1,2] [--docs docs/results/studies]
 
 Writes <docs>/<study>/README.md (the table), learning.png, inference.png and plateau_box.png,
 from whatever run folders exist under <out>/<study>/ (missing runs show as "—").
@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from studies.plots import inference_figure, learning_figure, plateau_box_figure  # noqa: E402
 from studies.results import PaperData, collect, markdown_table, summarise  # noqa: E402
-from studies.study import ROOT, StudyError, load_study  # noqa: E402
+from studies.study import ROOT, StudyError, load_study, select_values  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -26,6 +26,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="runs/studies", help="where the run folders are")
     ap.add_argument("--docs", default="docs/results/studies", help="where to write the summary")
     ap.add_argument("--paper-dir", default=str(ROOT / "data" / "paper"))
+    ap.add_argument("--seeds", help="comma-separated seeds the runs were made with (as given to "
+                                    "sweep.py; default: the study's)")
+    ap.add_argument("--values", help="comma-separated subset of the study's values (as sweep.py)")
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--compare", metavar="STUDY",
                     help="add a column with another study's best scores for the same values "
@@ -33,6 +36,10 @@ def main(argv=None) -> int:
     ap.add_argument("--command", default="", help="the command that produced the runs, for the README")
     ap.add_argument("--note", default="", help="a paragraph for the README (budget, preset, load)")
     args = ap.parse_args(argv)
+    try:
+        seeds = [int(x) for x in args.seeds.split(",")] if args.seeds else None
+    except ValueError:
+        ap.error(f"--seeds {args.seeds}: expected comma-separated integers, e.g. 1,2")
     paper = PaperData(Path(args.paper_dir))
     status = 0
     compare = None
@@ -42,7 +49,7 @@ def main(argv=None) -> int:
         except StudyError as e:
             print(f"summarize_study: {e}", file=sys.stderr)
             return 2
-        other_rows = summarise(other, collect(other.jobs(Path(args.out))), paper)
+        other_rows = summarise(other, collect(other.jobs(Path(args.out), seeds=seeds)), paper)
         compare = (other.agent if other.agent != "dqn" else other.name,
                    {r.label: r.best for r in other_rows})
     for f in args.study:
@@ -52,7 +59,15 @@ def main(argv=None) -> int:
             print(f"summarize_study: {e}", file=sys.stderr)
             status = 2
             continue
-        jobs = study.jobs(Path(args.out))
+        try:
+            if args.values:
+                chosen = select_values(study, args.values)
+                study.values = [v for v in study.values if v.slug in chosen]
+        except StudyError as e:
+            print(f"summarize_study: {e}", file=sys.stderr)
+            status = 2
+            continue
+        jobs = study.jobs(Path(args.out), seeds=seeds)
         results = collect(jobs)
         rows = summarise(study, results, paper)
         table = markdown_table(study, rows, compare)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -20,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from studies.results import collect, write_merged_csv  # noqa: E402
 from studies.runner import (LocalRunner, run_with_parallel, write_parallel_jobs,  # noqa: E402
                             write_slurm_script)
-from studies.study import ROOT, StudyError, load_study  # noqa: E402
+from studies.study import ROOT, StudyError, load_study, select_values  # noqa: E402
 
 
 def build_jobs(args):
@@ -30,12 +31,20 @@ def build_jobs(args):
                       steps=args.steps, extra_set=args.set, env=args.env, seeds=seeds,
                       config=Path(args.config) if args.config else None)
     if args.values:
-        wanted = set(args.values.split(","))
-        jobs = [j for j in jobs if j.value.label in wanted or j.value.slug in wanted]
-        if not jobs:
-            raise StudyError(f"--values {args.values}: none of the study's values "
-                             f"({', '.join(v.label for v in study.values)})")
+        chosen = select_values(study, args.values)
+        jobs = [j for j in jobs if j.value.slug in chosen]
     return study, jobs
+
+
+def selection_flags(args) -> str:
+    """The options that choose which run folders belong to a command, for the commands we suggest
+    (a merge that forgets --seeds or --values would look for other run folders)."""
+    flags = [f"--out {shlex.quote(args.out)}"]
+    if args.seeds:
+        flags.append(f"--seeds {shlex.quote(args.seeds)}")
+    if args.values:
+        flags.append(f"--values {shlex.quote(args.values)}")
+    return " ".join(flags)
 
 
 def _show(p: Path) -> str:
@@ -81,7 +90,7 @@ def main(argv=None) -> int:
     base = ROOT / args.out / study.name
 
     if args.command == "plan":
-        print(f"# {study.title}: {len(jobs)} jobs ({len(study.values)} values x "
+        print(f"# {study.title}: {len(jobs)} jobs ({len({j.value.slug for j in jobs})} values x "
               f"{len({j.seed for j in jobs})} seeds), run from {ROOT}")
         for j in jobs:
             mark = "complete" if (ROOT / j.run_dir / "summary.json").is_file() else "todo"
@@ -94,15 +103,16 @@ def main(argv=None) -> int:
         jobs_file, slurm = base / "jobs.txt", base / "slurm.sh"
         write_parallel_jobs(jobs, jobs_file)
         write_slurm_script(jobs, slurm, study.name, time_limit=args.slurm_time,
-                           cpus_per_task=args.slurm_cpus)
+                           cpus_per_task=args.slurm_cpus, log_dir=base / "logs")
         print(f"{len(jobs)} jobs written:\n"
               f"  GNU parallel: cd {ROOT} && parallel --jobs {args.jobs} --joblog "
               f"{_show(base / 'joblog')} < {_show(jobs_file)}\n"
               f"    (several machines with the repository at the same path and a shared file "
               f"system: add --sshlogin host1,host2 --workdir {ROOT};\n"
               f"     without one, copy the run folders back and merge)\n"
-              f"  Slurm:        sbatch {slurm}\n"
-              f"  afterwards:   {sys.argv[0]} merge {args.study} --out {args.out}")
+              f"  Slurm:        sbatch {slurm}   (its .out files: {_show(base / 'logs')}/)\n"
+              f"  afterwards:   {_show(Path(__file__))} merge {shlex.quote(args.study)} "
+              f"{selection_flags(args)}")
         return 0
 
     if args.command == "run":
@@ -129,8 +139,26 @@ def main(argv=None) -> int:
         print(f"{r.job.name}\t{r.status}\t{score}\t{r.problem}")
     done = sum(r.status == "complete" for r in results)
     print(f"{done}/{len(results)} complete -> {base / 'results.csv'}")
+    if done < len(results):
+        print(f"sweep: {len(results) - done} of {len(results)} runs are not complete (run them with "
+              f"`{_show(Path(__file__))} run {shlex.quote(args.study)} {selection_flags(args)}`)",
+              file=sys.stderr)
+        return 1
     return 0
 
 
+def _main_closing_stdout() -> int:
+    """main(), quiet when the reader of stdout goes away (`sweep.py plan | head`)."""
+    try:
+        rc = main()
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        # Python would report the failed flush at exit once more: point stdout at /dev/null.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13  # as a shell reports a program ended by SIGPIPE
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_main_closing_stdout())

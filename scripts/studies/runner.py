@@ -108,16 +108,26 @@ def write_parallel_jobs(jobs: list[Job], path: Path) -> None:
 
 def write_slurm_script(jobs: list[Job], path: Path, study_name: str, root: Path = ROOT,
                        cpus_per_task: int = 1, time_limit: str = "04:00:00",
-                       extra_sbatch: list | None = None) -> None:
-    """A job-array script: index i runs job i (named in a case arm), nothing else."""
+                       extra_sbatch: list | None = None, log_dir: Path | None = None) -> None:
+    """A job-array script: index i runs job i (named in a case arm), nothing else.
+
+    Slurm opens a relative --output path in the directory sbatch was called from, so the .out
+    files go to an absolute `log_dir` (default: beside the script), created here because Slurm
+    does not create it and would then lose the job's output.
+    """
     n = len(jobs)
+    log_dir = Path(log_dir) if log_dir is not None else path.parent
+    if not log_dir.is_absolute():
+        log_dir = Path(root) / log_dir
+    log_dir = Path(os.path.abspath(log_dir))
+    log_dir.mkdir(parents=True, exist_ok=True)
     lines = [
         "#!/bin/bash",
         f"#SBATCH --job-name={study_name}",
         f"#SBATCH --array=0-{n - 1}",
         f"#SBATCH --cpus-per-task={cpus_per_task}",
         f"#SBATCH --time={time_limit}",
-        f"#SBATCH --output={study_name}_%A_%a.out",
+        f"#SBATCH --output={log_dir}/slurm_{study_name}_%A_%a.out",
     ]
     lines += [f"#SBATCH {s}" for s in extra_sbatch or []]
     lines += [

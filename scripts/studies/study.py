@@ -292,3 +292,35 @@ def values_match(ours: Any, theirs: str, scale: float) -> bool:
     except ValueError:
         return False
     return math.isclose(float(ours), t, rel_tol=1e-6, abs_tol=1e-12)
+
+
+def _matches(value: Value, text: str) -> bool:
+    """A --values entry names a value by its label, its folder name or (numbers) its number:
+    "12.0", "12" and "U=12" all name the value shown as 12."""
+    if text in (value.label, value.slug):
+        return True
+    if value.number is None:
+        return False
+    try:
+        return math.isclose(float(text), value.number, rel_tol=1e-9, abs_tol=1e-12)
+    except ValueError:
+        return False
+
+
+def select_values(study: Study, spec: str) -> set:
+    """The slugs of the values --values names; every entry must name one (no silent drops)."""
+    entries = [e.strip() for e in spec.split(",") if e.strip()]
+    if not entries:
+        raise StudyError(f"--values {spec!r}: no value given")
+    chosen, unknown = set(), []
+    for e in entries:
+        hits = [v.slug for v in study.values if _matches(v, e)]
+        if hits:
+            chosen.update(hits)
+        else:
+            unknown.append(e)
+    if unknown:
+        raise StudyError(f"--values: {', '.join(unknown)} {'is' if len(unknown) == 1 else 'are'} "
+                         f"not among the values of {study.path} "
+                         f"({', '.join(v.label for v in study.values)})")
+    return chosen
