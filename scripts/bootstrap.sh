@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev catch2 libbenchmark-dev
   libgpiod-dev libsystemd-dev systemd
+  libopenblas-dev
   python3 python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml python3-pil parallel clang libclang-rt-14-dev
   ${PENDULUM_EXTRA_PACKAGES:-}
 )

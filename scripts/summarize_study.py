@@ -94,6 +94,16 @@ def main(argv=None) -> int:
             lines += [f"No complete run yet under `{args.out}/{study.name}/`.", ""]
         if args.note:
             lines += [args.note, ""]
+        todo = [r for r in results if r.status != "complete"]
+        if todo:
+            by_value: dict = {}
+            for r in todo:
+                by_value.setdefault(r.job.value.label, []).append(
+                    "" if r.job.seed is None else str(r.job.seed))
+            cells = "; ".join(f"{label}" + (f" (seed {', '.join(s)})" if any(s) else "")
+                              for label, s in by_value.items())
+            lines += [f"**Missing** ({len(todo)} of {len(results)} runs not complete, shown as "
+                      f"“—” or counted in “runs”): {cells}.", ""]
         if study.expected:
             lines += [f"Target (issue 7): {study.expected}.", ""]
         src = study.paper.get("source")

@@ -1,5 +1,6 @@
-# The neural-network core of the DQN agent: Eigen only, float32, no allocation in the training step.
-add_library(pendulum_nn src/mlp.cpp src/optim.cpp src/shard_pool.cpp)
+# The neural-network core of the DQN agent: Eigen (and OpenBLAS for the big products when found),
+# float32, no allocation in the training step.
+add_library(pendulum_nn src/mlp.cpp src/optim.cpp src/shard_pool.cpp src/kernel.cpp)
 add_library(pendulum::nn ALIAS pendulum_nn)
 target_include_directories(pendulum_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pendulum_nn PUBLIC Eigen3::Eigen Threads::Threads)
@@ -12,4 +13,25 @@ target_compile_features(pendulum_nn PUBLIC cxx_std_20)
 # bug 105593, fixed in GCC 13); the warning is about the compiler's headers, not our code.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(pendulum_nn PUBLIC -Wno-maybe-uninitialized)
+endif()
+
+# OpenBLAS (Debian libopenblas-dev: its pthread variant). Used single-threaded from each of the
+# update's shard threads (kernel.cpp sets one OpenBLAS thread), so the process never runs more
+# busy threads than shards. The pthread build, unlike a plain serial build, locks its buffer pool,
+# which makes concurrent calls from two shard threads safe.
+option(PENDULUM_NN_BLAS "Use OpenBLAS for the DQN update's big products when it is installed" ON)
+if(PENDULUM_NN_BLAS)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(PENDULUM_OPENBLAS IMPORTED_TARGET openblas)
+  endif()
+  if(PENDULUM_OPENBLAS_FOUND)
+    add_library(pendulum_openblas INTERFACE)
+    target_link_libraries(pendulum_openblas INTERFACE PkgConfig::PENDULUM_OPENBLAS)
+    target_compile_definitions(pendulum_openblas INTERFACE PENDULUM_NN_OPENBLAS)
+    target_link_libraries(pendulum_nn PRIVATE pendulum_openblas)
+    message(STATUS "agents/nn: OpenBLAS ${PENDULUM_OPENBLAS_VERSION} for the big products")
+  else()
+    message(STATUS "agents/nn: OpenBLAS not found (Debian libopenblas-dev): Eigen only")
+  endif()
 endif()

@@ -6,7 +6,7 @@ catch_discover_tests(test_dqn_nn TEST_PREFIX "dqn.nn: ")
 # Compiles the NN and learner sources itself so that Eigen's allocation check is compiled in.
 set(_nn ${PENDULUM_SOURCE_ROOT}/agents/nn/src)
 set(_dqn ${PENDULUM_SOURCE_ROOT}/agents/dqn/src)
-add_executable(test_dqn_no_alloc test_no_alloc.cpp ${_nn}/mlp.cpp ${_nn}/optim.cpp ${_nn}/shard_pool.cpp
+add_executable(test_dqn_no_alloc test_no_alloc.cpp ${_nn}/mlp.cpp ${_nn}/optim.cpp ${_nn}/shard_pool.cpp ${_nn}/kernel.cpp
   ${_dqn}/learner.cpp ${_dqn}/replay_buffer.cpp)
 target_include_directories(test_dqn_no_alloc PRIVATE ${PENDULUM_SOURCE_ROOT}/agents/nn/include
   ${PENDULUM_SOURCE_ROOT}/agents/dqn/include)
@@ -15,7 +15,21 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   target_compile_options(test_dqn_no_alloc PRIVATE -Wno-maybe-uninitialized)  # see agents/nn
 endif()
 target_link_libraries(test_dqn_no_alloc PRIVATE Eigen3::Eigen Threads::Threads Catch2::Catch2WithMain)
+if(TARGET pendulum_openblas)
+  target_link_libraries(test_dqn_no_alloc PRIVATE pendulum_openblas)
+endif()
 catch_discover_tests(test_dqn_no_alloc TEST_PREFIX "dqn.nn: ")
+
+# The kernels (reference / fused Eigen / fused OpenBLAS) against each other, with OpenBLAS's core
+# variables unset and set as the development machines set them.
+add_executable(test_dqn_kernels test_kernels.cpp)
+target_link_libraries(test_dqn_kernels PRIVATE pendulum::dqn Catch2::Catch2WithMain)
+add_test(NAME "dqn.nn: kernels agree (OpenBLAS picks its core)" COMMAND test_dqn_kernels)
+set_tests_properties("dqn.nn: kernels agree (OpenBLAS picks its core)" PROPERTIES
+  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=unset:;OPENBLAS_L2_SIZE=unset:;PENDULUM_NN_KERNEL=unset:")
+add_test(NAME "dqn.nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
+set_tests_properties("dqn.nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
+  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;PENDULUM_NN_KERNEL=unset:")
 
 add_executable(test_dqn test_dqn.cpp)
 target_link_libraries(test_dqn PRIVATE pendulum::dqn Catch2::Catch2WithMain)
@@ -29,6 +43,11 @@ add_test(NAME "dqn: cli train/eval/bench and the Python checkpoint reader"
     --bin $<TARGET_FILE:pendulum-dqn> --source ${PENDULUM_SOURCE_ROOT}
     --python-proto ${PENDULUM_PYTHON_PROTO_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties("dqn: cli train/eval/bench and the Python checkpoint reader" PROPERTIES TIMEOUT 120)
+
+# Threads follow sched_getaffinity (taskset -c 0 = a 1-CPU Slurm job): one shard there.
+add_test(NAME "dqn: threads follow the CPU affinity mask (taskset)"
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/affinity_test.py $<TARGET_FILE:pendulum-dqn>)
+set_tests_properties("dqn: threads follow the CPU affinity mask (taskset)" PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "^SKIP:")
 
 # A short training through the daemon (pendulum-lli serving its simulated twin in lockstep).
 if(TARGET pendulum-lli)

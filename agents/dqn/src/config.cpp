@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "pendulum/agents/config.hpp"
+#include "pendulum/nn/shard_pool.hpp"
 
 namespace pendulum::dqn {
 
@@ -20,7 +21,7 @@ double DqnConfig::epsilon(std::int64_t step) const {
 
 int DqnConfig::resolved_threads() const {
   if (threads > 0) return threads;
-  const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int hw = nn::usable_cpus();  // the affinity mask (a Slurm job's CPUs), not the machine's
   // Measured (agents/dqn/README.md): two shards pay at batch 1024 on free cores; at batch 64 the
   // measurements disagreed with each other, so small batches keep one thread.
   return batch_size >= 256 ? std::min(2, hw) : 1;

@@ -1,8 +1,18 @@
 #include "pendulum/nn/shard_pool.hpp"
 
+#include <sched.h>
+
+#include <algorithm>
 #include <stdexcept>
 
 namespace pendulum::nn {
+
+int usable_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return int(std::max(1u, std::thread::hardware_concurrency()));  // no affinity interface
+}
 
 ShardPool::ShardPool(int shards) : shards_(shards) {
   if (shards < 1) throw std::invalid_argument("a shard pool needs at least one shard");

@@ -7,7 +7,10 @@
 // gradient norm, the target-network copy and the checkpoint are each one loop over one buffer.
 #include <Eigen/Core>
 
+#include "pendulum/nn/kernel.hpp"
+
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string_view>
 #include <vector>
@@ -66,8 +69,10 @@ void initialise(Mlp& net, Init init, std::mt19937_64& rng);
 class MlpWorkspace {
  public:
   MlpWorkspace() = default;
-  MlpWorkspace(const std::vector<int>& sizes, int max_batch);
+  // kernel: see kernel.hpp; by default current_kernel() at construction.
+  MlpWorkspace(const std::vector<int>& sizes, int max_batch, std::optional<Kernel> kernel = {});
   int max_batch() const { return max_batch_; }
+  Kernel kernel() const { return kernel_; }
 
   // Fill the first n columns, then call forward(net, n).
   Columns input(int n) { return act_.front().leftCols(n); }
@@ -84,7 +89,14 @@ class MlpWorkspace {
   void enable_input_gradient();
 
  private:
+  void forward_reference(const Mlp& net, int n);
+  void forward_fused(const Mlp& net, int n);
+  void backward_reference(const Mlp& net, int n, Mlp& grad);
+  void backward_fused(const Mlp& net, int n, Mlp& grad);
+
   int max_batch_ = 0;
+  Kernel kernel_ = Kernel::reference;
+  std::vector<float> wt_, dwt_;  // the output layer's weights and their gradient, transposed
   std::vector<Matrix> act_;    // act_[0] = input, act_[l + 1] = output of layer l (after ReLU)
   std::vector<Matrix> delta_;  // delta_[l] = d loss / d pre-activation of layer l
   Matrix input_grad_;

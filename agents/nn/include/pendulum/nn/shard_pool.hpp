@@ -10,6 +10,11 @@
 
 namespace pendulum::nn {
 
+// The CPUs this process may run on (sched_getaffinity: a Slurm job's, taskset's or a cgroup
+// cpuset's share of the machine), at least 1. Not std::thread::hardware_concurrency(), which counts
+// the machine's cores: a 1-CPU job that starts two busy threads only makes them take turns.
+int usable_cpus();
+
 class ShardPool {
  public:
   using Job = void (*)(void* context, int shard);

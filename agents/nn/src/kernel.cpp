@@ -1,0 +1,210 @@
+#include "pendulum/nn/kernel.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
+#include <vector>
+
+#include "pendulum/nn/shard_pool.hpp"
+
+#ifdef PENDULUM_NN_OPENBLAS
+#include <cblas.h>
+// OpenBLAS's buffer pool (exported, not in cblas.h): a product takes one buffer for its duration
+// and the pool keeps it mapped afterwards. Buffers are mapped on demand, so two shard threads
+// that overlap inside sgemm for the first time would mmap a second one in mid-training.
+extern "C" void* blas_memory_alloc(int procpos);
+extern "C" void blas_memory_free(void* buffer);
+#endif
+
+namespace pendulum::nn {
+namespace {
+
+using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
+using Stride = Eigen::OuterStride<>;
+using CMap = Eigen::Map<const Mat, 0, Stride>;
+using MMap = Eigen::Map<Mat, 0, Stride>;
+
+void eigen_gemm(bool ta, bool tb, int m, int n, int k, const float* a, int lda, const float* b,
+                int ldb, float beta, float* c, int ldc) {
+  MMap C(c, m, n, Stride(ldc));
+  const CMap A(a, ta ? k : m, ta ? m : k, Stride(lda));
+  const CMap B(b, tb ? n : k, tb ? k : n, Stride(ldb));
+  // Each combination is its own product expression (Eigen picks the kernel at compile time).
+  if (beta == 0.0f) {
+    if (!ta && !tb) C.noalias() = A * B;
+    else if (!ta && tb) C.noalias() = A * B.transpose();
+    else if (ta && !tb) C.noalias() = A.transpose() * B;
+    else C.noalias() = A.transpose() * B.transpose();
+  } else {
+    if (!ta && !tb) C.noalias() += A * B;
+    else if (!ta && tb) C.noalias() += A * B.transpose();
+    else if (ta && !tb) C.noalias() += A.transpose() * B;
+    else C.noalias() += A.transpose() * B.transpose();
+  }
+}
+
+#ifdef PENDULUM_NN_OPENBLAS
+void blas_gemm(bool ta, bool tb, int m, int n, int k, const float* a, int lda, const float* b,
+               int ldb, float beta, float* c, int ldc) {
+  cblas_sgemm(CblasColMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans, m, n,
+              k, 1.0f, a, lda, b, ldb, beta, c, ldc);
+}
+#endif
+
+struct BlasState {
+  bool ok = false;
+  std::string core, config;
+};
+
+// The products the DQN update runs (W X, dW = D Xᵀ, Wᵀ D; beta 0 and 1), at a ragged and a full
+// batch, against Eigen's.
+bool blas_agrees_with_eigen() {
+#ifdef PENDULUM_NN_OPENBLAS
+  std::uint32_t s = 12345;
+  auto next = [&] {
+    s = s * 1664525u + 1013904223u;
+    return float(int(s >> 9) - (1 << 22)) / float(1 << 22);  // in [-1, 1)
+  };
+  const int h = 256;
+  for (int n : {37, 512}) {
+    std::vector<float> w(std::size_t(h) * h), x(std::size_t(h) * n), d(x.size());
+    for (auto& v : w) v = next();
+    for (auto& v : x) v = next();
+    for (auto& v : d) v = next();
+    struct Case {
+      bool ta, tb;
+      int m, n, k;
+      const float *a, *b;
+      int lda, ldb;
+    };
+    const Case cases[] = {
+        {false, false, h, n, h, w.data(), x.data(), h, h},  // W X
+        {false, true, h, h, n, d.data(), x.data(), h, h},   // D Xᵀ
+        {true, false, h, n, h, w.data(), d.data(), h, h},   // Wᵀ D
+    };
+    for (const Case& c : cases) {
+      for (float beta : {0.0f, 1.0f}) {
+        std::vector<float> r1(std::size_t(c.m) * c.n, 0.5f), r2(r1);
+        eigen_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, beta, r1.data(), c.m);
+        blas_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, beta, r2.data(), c.m);
+        // Sums of up to 512 products of numbers in [-1, 1]: rounding differences are ~1e-5.
+        for (std::size_t i = 0; i < r1.size(); ++i)
+          if (!(std::abs(r1[i] - r2[i]) < 1e-3f)) return false;
+      }
+    }
+  }
+  return true;
+#else
+  return false;
+#endif
+}
+
+const BlasState& blas_state() {
+  static const BlasState state = [] {
+    BlasState st;
+#ifdef PENDULUM_NN_OPENBLAS
+    openblas_set_num_threads(1);
+    // Map as many buffers as threads may run products at once, now, once.
+    std::vector<void*> held;
+    for (int i = 0; i < std::max(4, usable_cpus()); ++i) held.push_back(blas_memory_alloc(0));
+    for (void* b : held) blas_memory_free(b);
+    st.core = openblas_get_corename();
+    st.config = openblas_get_config();
+    st.ok = blas_agrees_with_eigen();
+#endif
+    return st;
+  }();
+  return state;
+}
+
+std::atomic<int> chosen{-1};
+
+}  // namespace
+
+std::string_view to_string(Kernel k) {
+  switch (k) {
+    case Kernel::reference: return "reference";
+    case Kernel::eigen: return "eigen";
+    case Kernel::blas: return "blas";
+  }
+  return "?";
+}
+
+bool blas_linked() {
+#ifdef PENDULUM_NN_OPENBLAS
+  return true;
+#else
+  return false;
+#endif
+}
+
+bool blas_ok() { return blas_state().ok; }
+std::string blas_core() { return blas_state().core; }
+std::string blas_config() { return blas_state().config; }
+
+bool blas_core_is_avx512() {
+  const std::string& c = blas_state().core;
+  for (const char* name : {"SkylakeX", "Cooperlake", "SapphireRapids", "Zen4", "Zen5"})
+    if (c == name) return true;
+  return false;
+}
+
+Kernel auto_kernel() {
+  return blas_ok() && blas_core_is_avx512() ? Kernel::blas : Kernel::eigen;
+}
+
+Kernel parse_kernel(std::string_view name) {
+  if (name == "auto") return auto_kernel();
+  if (name == "reference") return Kernel::reference;
+  if (name == "eigen") return Kernel::eigen;
+  if (name == "blas") {
+    if (!blas_linked())
+      throw std::invalid_argument("kernel 'blas': this build does not link OpenBLAS (PENDULUM_NN_BLAS=OFF)");
+    if (!blas_ok())
+      throw std::invalid_argument("kernel 'blas': OpenBLAS (core " + blas_core() +
+                                  ") gives products that disagree with Eigen's; not used");
+    return Kernel::blas;
+  }
+  throw std::invalid_argument("unknown kernel '" + std::string(name) +
+                              "' (expected auto, reference, eigen or blas)");
+}
+
+Kernel current_kernel() {
+  int k = chosen.load();
+  if (k < 0) {
+    Kernel pick = auto_kernel();
+    if (const char* env = std::getenv("PENDULUM_NN_KERNEL"); env && *env) {
+      try {
+        pick = parse_kernel(env);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("PENDULUM_NN_KERNEL: ") + e.what());
+      }
+    }
+    int expected = -1;
+    chosen.compare_exchange_strong(expected, int(pick));
+    k = chosen.load();
+  }
+  return Kernel(k);
+}
+
+void set_kernel(Kernel k) {
+  if (k == Kernel::blas) (void)parse_kernel("blas");  // throws if unusable
+  chosen.store(int(k));
+}
+
+void gemm(Kernel kernel, bool ta, bool tb, int m, int n, int k, const float* a, int lda,
+          const float* b, int ldb, float beta, float* c, int ldc) {
+#ifdef PENDULUM_NN_OPENBLAS
+  if (kernel == Kernel::blas) return blas_gemm(ta, tb, m, n, k, a, lda, b, ldb, beta, c, ldc);
+#endif
+  (void)kernel;
+  eigen_gemm(ta, tb, m, n, k, a, lda, b, ldb, beta, c, ldc);
+}
+
+}  // namespace pendulum::nn

@@ -1,0 +1,184 @@
+// The three kernels of agents/nn (reference, eigen = fused passes + Eigen's GEMM, blas = fused
+// passes + OpenBLAS) compute the same products, passes and training: OpenBLAS's products against
+// Eigen's, every layer shape class of the fused passes against the reference, and a short run of
+// DQN updates. Registered twice in CMake: with OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE unset and set
+// (the development machines force OpenBLAS's Haswell core), since nothing may depend on them.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <vector>
+
+#include "pendulum/dqn/learner.hpp"
+#include "pendulum/dqn/replay_buffer.hpp"
+#include "pendulum/nn/kernel.hpp"
+#include "pendulum/nn/mlp.hpp"
+
+using namespace pendulum;
+using nn::Kernel;
+
+namespace {
+
+std::vector<Kernel> fused_kernels() {
+  std::vector<Kernel> k = {Kernel::eigen};
+  if (nn::blas_ok()) k.push_back(Kernel::blas);
+  return k;
+}
+
+// max |a - b| / (1 + max |a|): relative to the size of the numbers compared.
+double relative_gap(const float* a, const float* b, std::size_t n) {
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    worst = std::max(worst, double(std::abs(a[i] - b[i])));
+    scale = std::max(scale, double(std::abs(a[i])));
+  }
+  return worst / (1.0 + scale);
+}
+
+}  // namespace
+
+TEST_CASE("OpenBLAS is linked, agrees with Eigen, runs one thread, and says which core") {
+  if (!nn::blas_linked()) {
+    WARN("this build does not link OpenBLAS (PENDULUM_NN_BLAS=OFF): nothing to check");
+    return;
+  }
+  const char* core_env = std::getenv("OPENBLAS_CORETYPE");
+  INFO("OPENBLAS_CORETYPE=" << (core_env ? core_env : "(unset)") << ", core " << nn::blas_core());
+  CHECK(nn::blas_ok());
+  CHECK_FALSE(nn::blas_core().empty());
+  CHECK(nn::blas_config().find("OpenBLAS") != std::string::npos);
+  if (core_env) CHECK(nn::blas_core() == core_env);  // OpenBLAS honours a forced core
+  // auto picks OpenBLAS exactly when its core has AVX-512 (else Eigen's native code is faster).
+  CHECK((nn::auto_kernel() == Kernel::blas) == nn::blas_core_is_avx512());
+}
+
+TEST_CASE("gemm: every transpose combination and beta of OpenBLAS equals Eigen's") {
+  if (!nn::blas_linked()) {
+    WARN("this build does not link OpenBLAS: nothing to compare");
+    return;
+  }
+  REQUIRE(nn::blas_ok());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (const auto& [m, n, k] : {std::tuple{256, 512, 256}, std::tuple{7, 33, 300}, std::tuple{256, 1, 5}}) {
+    for (bool ta : {false, true})
+      for (bool tb : {false, true})
+        for (float beta : {0.0f, 1.0f}) {
+          std::vector<float> a(std::size_t(m) * k), b(std::size_t(k) * n), c1(std::size_t(m) * n);
+          for (auto& x : a) x = u(rng);
+          for (auto& x : b) x = u(rng);
+          for (auto& x : c1) x = u(rng);
+          std::vector<float> c2 = c1;
+          const int lda = ta ? k : m, ldb = tb ? n : k;
+          nn::gemm(Kernel::eigen, ta, tb, m, n, k, a.data(), lda, b.data(), ldb, beta, c1.data(), m);
+          nn::gemm(Kernel::blas, ta, tb, m, n, k, a.data(), lda, b.data(), ldb, beta, c2.data(), m);
+          INFO(m << "x" << n << "x" << k << " ta " << ta << " tb " << tb << " beta " << beta);
+          CHECK(relative_gap(c1.data(), c2.data(), c1.size()) < 1e-5);
+        }
+  }
+}
+
+TEST_CASE("fused forward and backward equal the reference for every layer shape class") {
+  std::mt19937_64 rng(11);
+  // 5-256-256-3: the paper's (small input, GEMM, GEMM fused with the small output);
+  // 5-40-30-20-3: a GEMM layer with its own bias pass; 3-6-5-2: small layers only;
+  // 5-256-3: one hidden layer; 20-24-18: a GEMM output layer.
+  for (const std::vector<int>& sizes : {std::vector<int>{5, 256, 256, 3}, std::vector<int>{5, 40, 30, 20, 3},
+                                        std::vector<int>{3, 6, 5, 2}, std::vector<int>{5, 256, 3},
+                                        std::vector<int>{20, 24, 18}}) {
+    nn::Mlp net(sizes), g_ref(sizes), g(sizes);
+    nn::initialise(net, nn::Init::pytorch, rng);
+    for (int n : {1, 37, 512}) {
+      nn::Matrix x = nn::Matrix::Random(sizes.front(), n);
+      nn::Matrix dq = nn::Matrix::Random(sizes.back(), n);
+      nn::MlpWorkspace ref(sizes, n, Kernel::reference);
+      ref.enable_input_gradient();
+      ref.input(n) = x;
+      const nn::Matrix y_ref = ref.forward(net, n);
+      ref.output_gradient(n) = dq;
+      ref.backward(net, n, g_ref);
+      const nn::Matrix dx_ref = ref.input_gradient(n);
+      for (Kernel k : fused_kernels()) {
+        INFO("net " << sizes.size() << " layers, first hidden " << sizes[1] << ", n " << n << ", kernel "
+                    << nn::to_string(k));
+        nn::MlpWorkspace ws(sizes, 512, k);
+        ws.enable_input_gradient();
+        ws.input(n) = x;
+        const nn::Matrix y = ws.forward(net, n);
+        ws.output_gradient(n) = dq;
+        ws.backward(net, n, g);
+        CHECK(relative_gap(y_ref.data(), y.data(), y.size()) < 1e-5);
+        CHECK(relative_gap(g_ref.flat().data(), g.flat().data(), g.flat().size()) < 1e-5);
+        const nn::Matrix dx = ws.input_gradient(n);
+        CHECK(relative_gap(dx_ref.data(), dx.data(), dx.size()) < 1e-5);
+      }
+    }
+  }
+}
+
+TEST_CASE("a short run of DQN updates follows the same path with every kernel") {
+  dqn::ReplayBuffer buffer(4000, 5);
+  std::mt19937_64 fill(5);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  for (int i = 0; i < buffer.capacity(); ++i) {
+    float o[5], o2[5];
+    for (int j = 0; j < 5; ++j) o[j] = normal(fill), o2[j] = normal(fill);
+    buffer.add(o, i % 3, normal(fill), o2, i % 40 == 0);
+  }
+  auto train = [&](Kernel k, int threads) {
+    nn::set_kernel(k);
+    dqn::LearnerConfig lc;
+    lc.batch_size = 256;
+    lc.threads = threads;
+    lc.target_cache = true;
+    lc.replay_capacity = buffer.capacity();
+    lc.adam.learning_rate = 1e-3f;
+    dqn::Learner learner(lc, 9);
+    std::mt19937_64 rng(4);
+    std::vector<std::int32_t> idx(lc.batch_size);
+    std::vector<float> losses;
+    for (int s = 0; s < 300; ++s) {
+      buffer.sample(rng, idx.data(), lc.batch_size);
+      losses.push_back(learner.update(buffer, idx.data()).loss);
+      if ((s + 1) % 100 == 0) learner.update_target(1.0);
+    }
+    // The learnt function on 64 stored observations (reference kernel for all).
+    nn::MlpWorkspace probe(lc.sizes, 64, Kernel::reference);
+    for (int j = 0; j < 64; ++j) probe.input(64).col(j) = nn::ConstVectorMap(buffer.observation(j * 50), 5);
+    const nn::Matrix q = probe.forward(learner.online(), 64);
+    return std::tuple{losses, nn::Vector(learner.online().flat()), q};
+  };
+  const auto [loss_ref, params_ref, q_ref] = train(Kernel::reference, 1);
+  // The loss falls: the comparison below is between runs that learn something.
+  CHECK(loss_ref.back() < 0.8f * loss_ref.front());
+  std::vector<Kernel> compared = fused_kernels();
+  compared.insert(compared.begin(), Kernel::reference);  // reference on 2 threads: rounding only
+  for (Kernel k : compared)
+    for (int threads : {1, 2}) {
+      if (k == Kernel::reference && threads == 1) continue;
+      INFO("kernel " << nn::to_string(k) << ", threads " << threads);
+      const auto [loss, params, q] = train(k, threads);
+      // Rounding differs (summation order), so not bit for bit, but the same trajectory. Not
+      // equal to 1e-6 for long: a ReLU or max_a that flips on a last bit, and Adam's normalised
+      // steps on near-zero gradients, turn rounding into visible differences. Measured: the
+      // reference kernel on 2 threads (only the shard sum's rounding differs) drifts 0.4 % in the
+      // loss and 1.9 % in Q by step 300; the fused kernels 0.1-0.9 % and 1-4 %. The bounds are a
+      // few times that; a wrong gradient anywhere fails them at once (and the pass test above).
+      double early = 0.0, late = 0.0;
+      for (std::size_t s = 0; s < loss.size(); ++s) {
+        const double gap = std::abs(loss[s] - loss_ref[s]) / loss_ref[s];
+        (s < 50 ? early : late) = std::max(s < 50 ? early : late, gap);
+      }
+      const double q_gap = relative_gap(q_ref.data(), q.data(), q.size());
+      WARN("relative loss gap, first 50 steps " << early << ", steps 50-300 " << late << "; Q on 64 states " << q_gap);
+      CHECK(early < 1e-3);
+      CHECK(late < 5e-2);
+      CHECK(q_gap < 0.12);
+      // Deterministic for a given kernel and thread count (what exact resume relies on).
+      const auto [loss2, params2, q2] = train(k, threads);
+      CHECK(loss2 == loss);
+      CHECK(params2 == params);
+    }
+  nn::set_kernel(nn::auto_kernel());
+}
