@@ -10,6 +10,7 @@ packages=(
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev catch2 libbenchmark-dev
   libgpiod-dev libsystemd-dev systemd
   libopenblas-dev
+  slurm-wlm slurmctld slurmd munge
   python3 python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml python3-pil parallel clang libclang-rt-14-dev
   ${PENDULUM_EXTRA_PACKAGES:-}
 )
