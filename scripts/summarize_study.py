@@ -105,7 +105,7 @@ def main(argv=None) -> int:
             lines += [f"**Missing** ({len(todo)} of {len(results)} runs not complete, shown as "
                       f"“—” or counted in “runs”): {cells}.", ""]
         if study.expected:
-            lines += [f"Target (issue 7): {study.expected}.", ""]
+            lines += [f"Target: {study.expected}.", ""]
         src = study.paper.get("source")
         lines += [table]
         lines += ["“our best” is the best evaluation score of a run (mean normalised return over "
