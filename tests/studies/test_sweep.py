@@ -206,7 +206,8 @@ class LocalRunAndResume(StudyCase):
     def test_merge_reads_whatever_folders_exist(self):
         study = self.study_file()
         self.sweep("run", str(study), "--out", str(self.out), "--program", FAKE, "--values", "2.4")
-        r = self.sweep("merge", str(study), "--out", str(self.out))
+        r = self.sweep("merge", str(study), "--out", str(self.out), check=False)
+        self.assertEqual(r.returncode, 1, "merge fails while runs are missing")  # and still writes the CSV
         self.assertIn("2/4 complete", r.stdout)
         rows = (self.out / "toy" / "results.csv").read_text().splitlines()
         self.assertEqual(sum(",complete," in x for x in rows), 2)
