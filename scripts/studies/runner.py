@@ -1,8 +1,9 @@
 """Running a study's jobs: here (a pool of processes), or written out for GNU parallel and Slurm.
 
 Every way of running uses the same jobs and the same rule: a job whose run folder holds
-summary.json is complete and skipped; an incomplete folder is moved aside to <run>.partial (the
-agents write summary.json last, atomically, so a folder without it was interrupted).
+summary.json is complete and skipped (the agents write summary.json last, atomically, so a folder
+without it was interrupted). An interrupted pendulum-dqn run with a last.pb is continued from it
+(`train --resume`, exact); any other incomplete folder is moved aside to <run>.partial.
 """
 from __future__ import annotations
 
@@ -20,13 +21,18 @@ from pathlib import Path
 from .study import ROOT, Job
 
 
-def _prepare(job: Job, root: Path) -> None:
+def _prepare(job: Job, root: Path) -> tuple:
+    """The command line for this job: a continuation of an interrupted run when the agent can
+    (its last.pb), else a fresh start with the partial folder moved aside."""
     run = root / job.run_dir
+    (root / job.log).parent.mkdir(parents=True, exist_ok=True)
+    if job.resume_argv is not None and (run / "last.pb").is_file():
+        return job.resume_argv
     if run.exists():
         partial = run.with_name(run.name + ".partial")
         shutil.rmtree(partial, ignore_errors=True)
         run.rename(partial)
-    (root / job.log).parent.mkdir(parents=True, exist_ok=True)
+    return job.argv
 
 
 class LocalRunner:
@@ -44,10 +50,9 @@ class LocalRunner:
     def _run_one(self, job: Job) -> tuple[Job, int, float]:
         if self._stopping:
             return job, -signal.SIGINT, 0.0
-        _prepare(job, self.root)
+        argv = list(_prepare(job, self.root))
         t0 = time.monotonic()
-        with open(self.root / job.log, "wb") as log:
-            argv = list(job.argv)
+        with open(self.root / job.log, "ab" if argv == list(job.resume_argv or ()) else "wb") as log:
             if self.nice:
                 argv = ["nice", "-n", str(self.nice)] + argv
             # A session of its own: a Ctrl-C reaches only the runner, which then stops the jobs

@@ -54,20 +54,26 @@ class Job:
     run_dir: Path              # relative to the output root's parent when relative
     log: Path
     argv: tuple                # the agent's command line
+    resume_argv: tuple | None = None  # continues an interrupted run folder (last.pb), if the agent can
 
     @property
     def name(self) -> str:
         return self.value.slug + ("" if self.seed is None else f"/seed{self.seed}")
 
     def shell_line(self) -> str:
-        """One self-contained shell line: skip when complete, keep a partial folder aside."""
+        """One self-contained shell line: skip when complete; continue an interrupted run that can be
+        continued (it has last.pb), else keep the partial folder aside and start afresh."""
         r = shlex.quote(str(self.run_dir))
         log = shlex.quote(str(self.log))
         logdir = shlex.quote(str(self.log.parent))
         cmd = " ".join(shlex.quote(a) for a in self.argv)
-        return (f"test -f {r}/summary.json || {{ rm -rf {r}.partial; "
-                f"if [ -e {r} ]; then mv {r} {r}.partial; fi; mkdir -p {logdir}; "
-                f"{cmd} > {log} 2>&1; }}")
+        fresh = (f"rm -rf {r}.partial; if [ -e {r} ]; then mv {r} {r}.partial; fi; mkdir -p {logdir}; "
+                 f"{cmd} > {log} 2>&1;")
+        if self.resume_argv is None:
+            return f"test -f {r}/summary.json || {{ {fresh} }}"
+        resume = " ".join(shlex.quote(a) for a in self.resume_argv)
+        return (f"test -f {r}/summary.json || {{ if [ -f {r}/last.pb ]; then mkdir -p {logdir}; "
+                f"{resume} >> {log} 2>&1; else {fresh} fi; }}")
 
 
 @dataclasses.dataclass
@@ -127,7 +133,10 @@ class Study:
                     argv += ["--set", f"{k}={t}"]
                 if env:
                     argv += ["--env", env]
-                jobs.append(Job(self.name, v, seed, run_dir, log, tuple(argv)))
+                # pendulum-dqn continues a run from its last.pb bit for bit (the same --set again).
+                resume = tuple(argv + ["--resume", str(run_dir)]) \
+                    if self.agent == "dqn" and self.subcommand == "train" and program is None else None
+                jobs.append(Job(self.name, v, seed, run_dir, log, tuple(argv), resume))
         return jobs
 
 

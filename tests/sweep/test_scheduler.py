@@ -50,7 +50,7 @@ def wait_for(predicate, seconds, what):
     raise TimeoutError(what)
 
 
-class SchedulerCase(unittest.TestCase):
+class StudyCase(unittest.TestCase):
     def setUp(self):
         if not (BIN / "pendulum-dqn").is_file():
             self.skipTest(f"{BIN}/pendulum-dqn is not built")
@@ -81,6 +81,9 @@ class SchedulerCase(unittest.TestCase):
         self.assertEqual(len(csv), 3)
         self.assertTrue(all(",complete," in line for line in csv[1:]), csv)
 
+
+
+class SchedulerCase(StudyCase):
     def test_gnu_parallel(self):
         if shutil.which("parallel") is None:
             self.skipTest("GNU parallel is not installed (Debian package 'parallel')")
@@ -132,6 +135,35 @@ class SchedulerCase(unittest.TestCase):
             self.assertEqual((self.out / "tiny" / "U=5.9" / "seed3" / "summary.json").stat().st_mtime_ns, before)
         finally:
             cluster.stop()
+
+
+class ResumeCase(StudyCase):
+    def test_an_interrupted_run_is_continued_exactly(self):
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from studies.study import load_study
+        jobs = {j.value.label: j for j in load_study(self.study).jobs(self.out, bin_dir=BIN)}
+        for label in ("12", "5.9"):  # interrupted after ~1500 steps: last.pb, no summary.json
+            p = subprocess.run([*jobs[label].argv, "--stop-after-steps", "1500"], cwd=ROOT,
+                               capture_output=True, text=True, timeout=300)
+            self.assertEqual(p.returncode, 3, p.stderr)
+            self.assertTrue((self.out / "tiny" / jobs[label].value.slug / "seed3" / "last.pb").is_file())
+        # One through the runner's own pool, one through the shell line GNU parallel and Slurm run.
+        self.sweep("run", str(self.study), "--values", "12", "-j", "1")
+        p = subprocess.run(["bash", "-c", jobs["5.9"].shell_line()], cwd=ROOT, timeout=300)
+        self.assertEqual(p.returncode, 0)
+        for label in ("12", "5.9"):
+            log = (self.out / "tiny" / jobs[label].value.slug / "seed3" / "train.log").read_text()
+            self.assertIn("resuming at step", log, label)
+            self.assertFalse((self.out / "tiny" / f"{jobs[label].value.slug}/seed3.partial").exists())
+        # The continued run equals one that was never interrupted.
+        straight = self.tmp / "straight"
+        argv = list(jobs["12"].argv)
+        argv[argv.index("--run-dir") + 1] = str(straight)
+        subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, timeout=300)
+        run = self.out / "tiny" / "U=12" / "seed3"
+        self.assertEqual((run / "inference.csv").read_text(), (straight / "inference.csv").read_text())
+        strip = lambda text: [line.rsplit(",", 2)[0] for line in text.splitlines()]  # noqa: E731 (no wall_s)
+        self.assertEqual(strip((run / "learning.csv").read_text()), strip((straight / "learning.csv").read_text()))
 
 
 class Cluster:
