@@ -1,6 +1,8 @@
 #include "pendulum/lli/telemetry.hpp"
 
 #include <spdlog/spdlog.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -29,8 +31,13 @@ TelemetryPublisher::TelemetryPublisher(zmq::context_t& context, const std::strin
     throw;
   }
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
-  // The socket moves to the thread here; from now on only run() touches it.
+  // The socket moves to the thread here; from now on only run() touches it. The thread blocks
+  // every signal (as libzmq's own threads do), so SIGINT/SIGTERM interrupt the loop's poll/sleep.
+  sigset_t all, old;
+  sigfillset(&all);
+  pthread_sigmask(SIG_BLOCK, &all, &old);
   thread_ = std::thread([this] { run(); });
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
 }
 
 TelemetryPublisher::~TelemetryPublisher() {

@@ -24,7 +24,9 @@
 namespace pendulum::lli {
 
 struct TelemetryLimits {
-  std::size_t max_subscription_bytes = 256;  // one subscription frame (1 byte + topic)
+  // One frame from a subscriber (1 byte + topic). Also bounds the CURVE handshake's frames (its
+  // INITIATE is about 300 bytes), so it cannot be much smaller.
+  std::size_t max_subscription_bytes = 1024;
   std::size_t max_subscriptions = 1024;      // distinct topics over all subscribers
   int sndhwm = 100;  // observations queued per subscriber: a slow one loses samples, never blocks
 };
