@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "proto", "python"))
-from pendulum_lli import PendulumEnv  # noqa: E402
+from pendulum_lli import LliError, PendulumEnv  # noqa: E402
 
 # ---- hyperparameters (the names of docs/tutorial-python.md) ----
 ALPHA = 0.1            # learning rate
@@ -136,7 +136,12 @@ def main():
 
     signal.signal(signal.SIGTERM, stop_on_signal)
     t0 = time.monotonic()
-    with PendulumEnv(args.endpoint, name="sarsa_lambda_agent.py") as env:
+    try:
+        env = PendulumEnv(args.endpoint, name="sarsa_lambda_agent.py")
+    except LliError as e:
+        print(f"sarsa_lambda_agent.py: {e}", file=sys.stderr)
+        return 1
+    with env:
         print(f"daemon: {env.daemon.build_version}, dt {env.dt} s, U {env.amplitude} V; "
               f"Q-table {np.prod(SHAPE)} cells x 3 actions", flush=True)
         random_score = evaluate(env, None, rng=np.random.default_rng(args.seed))

@@ -61,6 +61,8 @@ def test_pure():
 
 
 def test_lockstep():
+    e = raises(lli.LliError, lli.PendulumEnv, "tcp://127.0.0.1:1", timeout_ms=200, match="is the daemon running?")
+    assert e.code_name == "TIMEOUT"
     with Daemon(DAEMON, os.path.join(CONFIG, "lli-sim.yaml")) as d:
         raises(TypeError, lli.PendulumEnv, d.control, episode_step=5, match="episode_step")
         with lli.PendulumEnv(d.control, episode_steps=20) as env:

@@ -83,7 +83,12 @@ class PendulumEnv(_EnvBase):
         self._fused = fused_multiply_add
         self._client = None
         self._client = Client(endpoint, timeout_ms=timeout_ms, name=name, curve=curve)
-        self.daemon = self._client.hello()
+        try:
+            self.daemon = self._client.hello()
+        except BaseException:  # no daemon there (TIMEOUT) or Ctrl-C: leave no socket behind
+            self._client.close()
+            self._client = None
+            raise
         self.dt = self.daemon.dt
         self.amplitude = self.daemon.amplitude
         self.lockstep = self.daemon.mode == lli_pb2.MODE_LOCKSTEP
