@@ -11,7 +11,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # -march=native is worth 2-4x on the dense maths (DQN GEMMs, the integrator); it is on for a
-# local build and must be off for packages and cross builds (scripts/package.sh turns it off).
+# local build and must be off for packages, cross builds and an SDK installed for other machines
+# (configure with -DPENDULUM_NATIVE=OFF). It is a build option only: no exported target carries it.
 option(PENDULUM_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 option(PENDULUM_BUILD_TESTS "Build the tests" ON)
 option(PENDULUM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
@@ -46,6 +47,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_subdirectory(sim)
 add_subdirectory(proto)
+add_subdirectory(base)
 add_subdirectory(agents)
 add_subdirectory(lli)
 
@@ -57,4 +59,5 @@ if(PENDULUM_BUILD_TESTS)
 endif()
 
 install(DIRECTORY config/ DESTINATION share/pendulum/config)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/install.cmake)  # the C++ SDK (headers, libraries, pendulumConfig.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/packaging.cmake OPTIONAL)

@@ -1,6 +1,7 @@
-# agents/: RL agents and their infrastructure. May depend on sim/ and proto/, never on lli/.
-foreach(sub common env nn qlearn dqn baseline)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
-endforeach()
+# agents/: RL agents and their infrastructure. May depend on sim/, proto/ and base/, never on lli/.
+add_subdirectory(env)
+add_subdirectory(experiment)
+add_subdirectory(nn)
+add_subdirectory(qlearn)
+add_subdirectory(dqn)
+add_subdirectory(baseline)

@@ -2,7 +2,7 @@
 add_library(pendulum_baseline src/controller.cpp src/run.cpp)
 add_library(pendulum::baseline ALIAS pendulum_baseline)
 target_include_directories(pendulum_baseline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pendulum_baseline PUBLIC pendulum::sim pendulum::env pendulum::agents_common
+target_link_libraries(pendulum_baseline PUBLIC pendulum::sim pendulum::env pendulum::experiment
                       Eigen3::Eigen)
 
 add_executable(pendulum-baseline src/main.cpp)

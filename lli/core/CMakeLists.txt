@@ -1,7 +1,6 @@
 # pendulum_lli_core: the daemon's logic (protocol handling, lease, watchdog, soft limit, lockstep
 # and real-time loops), the backend interface and the simulated twin backend.
 add_library(pendulum_lli_core
-  src/config.cpp
   src/clock.cpp
   src/twin.cpp
   src/daemon.cpp
@@ -10,5 +9,5 @@ add_library(pendulum_lli_core
 add_library(pendulum::lli_core ALIAS pendulum_lli_core)
 target_include_directories(pendulum_lli_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pendulum_lli_core
-  PUBLIC pendulum::sim pendulum::proto yaml-cpp cppzmq spdlog::spdlog
+  PUBLIC pendulum::base pendulum::sim pendulum::proto yaml-cpp cppzmq spdlog::spdlog
   PRIVATE fmt::fmt)

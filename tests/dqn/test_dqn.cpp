@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/config.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/config.hpp"
 #include "pendulum/dqn/learner.hpp"
@@ -27,7 +27,7 @@ fs::path fresh_dir(const std::string& name) {
 }
 
 dqn::RunConfig tiny(const std::vector<std::string>& overrides = {}) {
-  return dqn::read_run_config(agents::load_config(kData / "tiny.yaml", overrides), "tiny.yaml");
+  return dqn::read_run_config(base::load_config(kData / "tiny.yaml", overrides), "tiny.yaml");
 }
 
 std::string read_text(const fs::path& p) {
@@ -255,7 +255,7 @@ TEST_CASE("bad configurations are refused naming the file and the key") {
   auto error_of = [](const std::vector<std::string>& o) {
     try {
       tiny(o);
-    } catch (const agents::ConfigError& e) {
+    } catch (const base::ConfigError& e) {
       return std::string(e.what());
     }
     return std::string("accepted");
@@ -275,7 +275,7 @@ TEST_CASE("bad configurations are refused naming the file and the key") {
   CHECK(error_of({}) == "accepted");
   // The paper's file reads as the paper's numbers.
   const auto paper = dqn::read_run_config(
-      agents::load_config(fs::path(PENDULUM_SOURCE_ROOT_DIR) / "config/dqn-paper.yaml"), "dqn-paper.yaml");
+      base::load_config(fs::path(PENDULUM_SOURCE_ROOT_DIR) / "config/dqn-paper.yaml"), "dqn-paper.yaml");
   CHECK(paper.dqn.batch_size == 1024);
   CHECK(paper.dqn.gamma == 0.995);
   CHECK(paper.dqn.train_freq_unit == dqn::TrainFrequencyUnit::episode);

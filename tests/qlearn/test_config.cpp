@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/config.hpp"
 #include "pendulum/qlearn/checkpoint.hpp"
 #include "pendulum/qlearn/config.hpp"
 
@@ -19,7 +19,7 @@ void refused(const std::string& text, const std::string& key) {
   try {
     parse(text);
     FAIL("accepted");
-  } catch (const agents::ConfigError& e) {
+  } catch (const base::ConfigError& e) {
     const std::string m = e.what();
     INFO(m);
     CHECK(m.find("test.yaml") != std::string::npos);
@@ -31,7 +31,7 @@ void refused(const std::string& text, const std::string& key) {
 TEST_CASE("the shipped configurations read as the paper's grids", "[config]") {
   const fs::path root = PENDULUM_SOURCE_ROOT;
   const auto ten = root / "config/qlearning-10bins.yaml";
-  const RunConfig a = read_run_config(agents::load_config(ten), ten.string());
+  const RunConfig a = read_run_config(base::load_config(ten), ten.string());
   CHECK(a.model.model == sim::ModelKind::basic);
   CHECK(a.model.U == 8.47);
   CHECK(a.q.bins == std::array<int, 5>{10, 10, 10, 10, 10});
@@ -41,13 +41,13 @@ TEST_CASE("the shipped configurations read as the paper's grids", "[config]") {
   CHECK(a.q.epsilon_min == 0.1);
   CHECK(a.q.bootstrap_terminal);
   const auto fifty = root / "config/qlearning-50bins.yaml";
-  const RunConfig b = read_run_config(agents::load_config(fifty), fifty.string());
+  const RunConfig b = read_run_config(base::load_config(fifty), fifty.string());
   CHECK(b.model.model == sim::ModelKind::full);
   CHECK(b.q.gamma == 0.95);
   CHECK(make_grid(b, "b").entries() == 48152313u);
   // Overrides reach the sections, including the list spelling in the paper's order.
   const RunConfig c = read_run_config(
-      agents::load_config(ten, {"qlearning.bins=[50, 50, 50, 10, 10]", "model.U=2.4", "env.endpoint=tcp://h:1"}),
+      base::load_config(ten, {"qlearning.bins=[50, 50, 50, 10, 10]", "model.U=2.4", "env.endpoint=tcp://h:1"}),
       ten.string());
   CHECK(c.q.bins == std::array<int, 5>{10, 10, 50, 50, 50});  // (sin, cos, thetadot, x, xdot) -> ours
   CHECK(c.model.U == 2.4);
@@ -80,7 +80,7 @@ TEST_CASE("a grid over the memory limit is refused with its size", "[config]") {
   try {
     parse("qlearning: {bins: [50, 50, 50, 10, 10], memory_limit_mb: 100}");
     FAIL("accepted");
-  } catch (const agents::ConfigError& e) {
+  } catch (const base::ConfigError& e) {
     const std::string m = e.what();
     INFO(m);
     CHECK(m.find("memory_limit_mb") != std::string::npos);

@@ -7,19 +7,17 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <vector>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/files.hpp"
 #include "pendulum/baseline/run.hpp"
+#include "pendulum/experiment/run_folder.hpp"
+#include "pendulum/experiment/session.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
 
 using Clock = std::chrono::steady_clock;
 
@@ -37,30 +35,32 @@ int run_eval(const std::filesystem::path& config, const std::vector<std::string>
   baseline::Controller controller(cfg.env.parameters, cfg.settings);
   auto env = env::make_environment(cfg.env);
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  experiment::StopSignal stop;
   const auto t0 = Clock::now();
-  std::vector<baseline::TrajectoryRow> rows;
+  std::vector<experiment::TrajectoryRow> rows;
   const auto result = baseline::evaluate(controller, *env, cfg.eval,
-                                         trajectory_path.empty() ? nullptr : &rows, &g_stop);
+                                         trajectory_path.empty() ? nullptr : &rows, &stop.flag());
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (result.interrupted) {
     std::cerr << "pendulum-baseline: interrupted; no summary written\n";
     return 130;
   }
-  for (const auto& e : result.episodes)
-    std::printf("episode %d  theta0 %+.4f rad  return %.4f  length %d  under LQR %d steps\n",
-                e.episode_index, e.theta0, e.normalised_return, e.length, e.balance_steps);
+  for (std::size_t i = 0; i < result.episodes.size(); ++i) {
+    const auto& e = result.episodes[i];
+    std::printf("episode %d  theta0 %+.4f rad  return %.4f  length %d  under LQR %d steps\n", e.index, e.theta0,
+                e.normalised_return, e.length, result.balance_steps[i]);
+  }
   std::printf("score %.4f (mean normalised return over %zu episodes), K = [%.4g %.4g %.4g %.4g]\n",
               result.score, result.episodes.size(), controller.lqr().K(0), controller.lqr().K(1),
               controller.lqr().K(2), controller.lqr().K(3));
-  if (!trajectory_path.empty()) baseline::write_trajectory_csv(trajectory_path, rows);
+  if (!trajectory_path.empty()) experiment::write_trajectory_csv(trajectory_path, rows);
   if (!run_dir.empty()) {
     std::filesystem::create_directories(run_dir);
-    baseline::write_inference_csv(run_dir / "inference.csv", result);
+    experiment::write_inference_csv(run_dir / "inference.csv", 0, result);
+    base::write_file_atomically(run_dir / "plant.yaml", env::describe_plant(*env));
     // summary.json last: its presence marks the run folder complete.
-    agents::write_file_atomically(run_dir / "summary.json",
-                                  baseline::summary_json(result, controller, wall));
+    base::write_file_atomically(run_dir / "summary.json",
+                                baseline::summary_json(result, controller, env->plant().amplitude(), wall).text());
   }
   return 0;
 }

@@ -4,7 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/files.hpp"
 
 namespace pendulum::dqn {
 
@@ -66,7 +66,7 @@ void write_checkpoint(const std::filesystem::path& path, const v1::DqnCheckpoint
   std::string bytes;
   if (!checkpoint.SerializeToString(&bytes))
     throw std::runtime_error(path.string() + ": cannot serialise the checkpoint");
-  agents::write_file_atomically(path, bytes);
+  base::write_file_atomically(path, bytes);
 }
 
 v1::DqnCheckpoint read_checkpoint(const std::filesystem::path& path) {

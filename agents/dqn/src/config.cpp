@@ -4,12 +4,12 @@
 #include <cmath>
 #include <thread>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/model_config.hpp"
 
 namespace pendulum::dqn {
 
-using agents::ConfigError;
-using agents::ConfigMap;
+using base::ConfigError;
+using ConfigMap = base::ConfigSection;
 
 double DqnConfig::epsilon(std::int64_t step) const {
   const double progress = double(step) / double(total_timesteps);
@@ -24,15 +24,6 @@ int DqnConfig::resolved_threads() const {
   // Measured (agents/dqn/README.md): two shards pay at batch 1024 on free cores; at batch 64 the
   // measurements disagreed with each other, so small batches keep one thread.
   return batch_size >= 256 ? std::min(2, hw) : 1;
-}
-
-std::vector<double> EvalConfig::theta0_rad() const {
-  std::vector<double> out;
-  for (int i = 0; i < episodes; ++i) {
-    const double f = episodes == 1 ? 0.0 : double(i) / double(episodes - 1);
-    out.push_back((theta0_first_deg + f * (theta0_last_deg - theta0_first_deg)) * M_PI / 180.0);
-  }
-  return out;
 }
 
 namespace {
@@ -113,23 +104,6 @@ DqnConfig read_dqn(ConfigMap m) {
   return c;
 }
 
-EvalConfig read_eval(ConfigMap m) {
-  EvalConfig c;
-  c.every_steps = m.get<int>("every_steps", c.every_steps);
-  if (c.every_steps < 0) m.fail("every_steps", "must be >= 0 (0 = no evaluation)");
-  if (m.has("theta0_deg")) {
-    const auto v = m.get<std::vector<double>>("theta0_deg", {});
-    if (v.size() != 2) m.fail("theta0_deg", "must be [first, last] (degrees, linspace endpoints)");
-    c.theta0_first_deg = v[0];
-    c.theta0_last_deg = v[1];
-  }
-  c.episodes = positive(m, "episodes", c.episodes);
-  c.target_score = m.get<double>("target_score", c.target_score);
-  c.stop_at_target = m.get<bool>("stop_at_target", c.stop_at_target);
-  m.finish();
-  return c;
-}
-
 }  // namespace
 
 RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
@@ -138,20 +112,13 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   const auto seed = top.get<std::int64_t>("seed", 1);
   if (seed < 0) top.fail("seed", "must be >= 0");
   rc.seed = std::uint64_t(seed);
-  rc.model = agents::read_parameters(top.child("model"));
-  rc.task = agents::read_task(top.child("task"));
-  {
-    ConfigMap e = top.child("env");
-    rc.env.endpoint = e.get<std::string>("endpoint", "local");
-    rc.env.action_noise_percent = e.get<double>("action_noise_percent", 0.0);
-    if (!(rc.env.action_noise_percent >= 0.0)) e.fail("action_noise_percent", "must be >= 0");
-    rc.env.timeout_ms = positive(e, "timeout_ms", 5000);
-    e.finish();
-  }
+  rc.model = base::read_model(top.child("model"));
+  rc.task = base::read_task(top.child("task"));
+  env::read_environment(top.child("env"), rc.env);
   rc.env.parameters = rc.model;
   rc.env.task = rc.task;
   rc.env.seed = rc.seed;
-  rc.eval = read_eval(top.child("eval"));
+  rc.eval = experiment::read_eval_protocol(top.child("eval"), {.per_decade = false, .target = true});
   rc.dqn = read_dqn(top.child("dqn"));
   top.finish();
   rc.yaml = YAML::Dump(root);

@@ -15,12 +15,14 @@ std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t role, std::uint64_t 
 }
 
 EnvironmentSource::EnvironmentSource(const env::EnvironmentSpec& spec) : spec_(spec) {
-  if (!local()) remote_ = env::make_environment(spec_);
+  // A first instance says whether copies can be made at all; a daemon's is kept.
+  auto first = env::make_environment(spec_);
+  if (!first->capabilities().copies) remote_ = std::move(first);
 }
 
-sim::Environment& EnvironmentSource::make(std::unique_ptr<sim::Environment>& slot, std::uint64_t role,
+env::Environment& EnvironmentSource::make(std::unique_ptr<env::Environment>& slot, std::uint64_t role,
                                           std::int64_t index) {
-  if (!local()) return *remote_;
+  if (remote_) return *remote_;
   env::EnvironmentSpec s = spec_;
   s.seed = derive_seed(spec_.seed, role, std::uint64_t(index));
   slot = env::make_environment(s);
@@ -28,48 +30,23 @@ sim::Environment& EnvironmentSource::make(std::unique_ptr<sim::Environment>& slo
 }
 
 // Each role has its own slot: an evaluation in mid-episode must not replace the training twin.
-sim::Environment& EnvironmentSource::training(std::int64_t episode) { return make(training_, 1, episode); }
+env::Environment& EnvironmentSource::training(std::int64_t episode) { return make(training_, 1, episode); }
 // Every evaluation draws the same noise (a fixed test set): scores of different checkpoints are
 // comparable, and `eval` of best.pb reproduces the score recorded during training.
-sim::Environment& EnvironmentSource::evaluation() { return make(evaluation_, 2, 0); }
+env::Environment& EnvironmentSource::evaluation() { return make(evaluation_, 2, 0); }
 
-std::vector<EpisodeResult> evaluate_policy(const nn::Mlp& net, sim::Environment& env,
-                                           const std::vector<double>& theta0_rad,
-                                           const TrajectorySink& sink) {
-  std::vector<EpisodeResult> results;
+experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
+                                       const experiment::EvalProtocol& protocol,
+                                       const experiment::EvalHooks& hooks) {
   nn::Vector a, b;
   float obs[sim::kObservationSize];
-  const double dt = env.plant().dt();
-  for (size_t e = 0; e < theta0_rad.size(); ++e) {
-    sim::State start{};
-    start.theta = theta0_rad[e];
-    to_float(env.reset(start), obs);
-    if (sink) sink({int(e), theta0_rad[e], 0, 0.0, start, -1, 0.0, 0.0});
-    EpisodeResult r;
-    r.theta0 = theta0_rad[e];
-    double total = 0.0;
-    for (;;) {
-      const int action = nn::argmax_action(net, obs, a, b);
-      const sim::Transition tr = env.step(action);
-      total += tr.reward;
-      ++r.length;
-      if (sink)
-        sink({int(e), theta0_rad[e], r.length, r.length * dt, tr.state, action, tr.applied_voltage,
-              tr.reward});
-      to_float(tr.observation, obs);
-      if (tr.terminated || tr.truncated) break;
-    }
-    r.normalised_return = total / env.task().episode_steps;
-    results.push_back(r);
-  }
-  return results;
-}
-
-double mean_score(const std::vector<EpisodeResult>& results) {
-  if (results.empty()) return 0.0;
-  double s = 0.0;
-  for (const auto& r : results) s += r.normalised_return;
-  return s / double(results.size());
+  return experiment::evaluate(
+      env, protocol, env.task().episode_steps,
+      [&](const sim::Observation& o) {
+        to_float(o, obs);
+        return nn::argmax_action(net, obs, a, b);
+      },
+      hooks, env.plant().dt());
 }
 
 }  // namespace pendulum::dqn

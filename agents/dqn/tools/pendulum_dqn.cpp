@@ -6,33 +6,23 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/config.hpp"
 #include "pendulum/dqn/bench.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/config.hpp"
 #include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/dqn/trainer.hpp"
+#include "pendulum/experiment/run_folder.hpp"
+#include "pendulum/experiment/session.hpp"
 
 namespace fs = std::filesystem;
 using namespace pendulum;
 
 namespace {
-
-std::atomic<bool> g_interrupt{false};
-extern "C" void on_signal(int) { g_interrupt.store(true); }
-
-void install_signal_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 struct Common {
   std::vector<std::string> overrides;
@@ -40,7 +30,7 @@ struct Common {
 };
 
 dqn::RunConfig load(const fs::path& file, const Common& common) {
-  auto root = agents::load_config(file, common.overrides);
+  auto root = base::load_config(file, common.overrides);
   if (!common.env.empty()) root["env"]["endpoint"] = common.env;
   return dqn::read_run_config(root, file.string());
 }
@@ -52,7 +42,7 @@ dqn::RunConfig config_of_checkpoint(const v1::DqnCheckpoint& ck, const fs::path&
   const fs::path tmp = fs::temp_directory_path() / fmt::format("pendulum-dqn-{}.yaml", ::getpid());
   { std::ofstream(tmp) << ck.config_yaml(); }
   try {
-    auto root = agents::load_config(tmp, common.overrides);
+    auto root = base::load_config(tmp, common.overrides);
     fs::remove(tmp);
     if (!common.env.empty()) root["env"]["endpoint"] = common.env;
     return dqn::read_run_config(root, ck_path.string() + " (embedded configuration)");
@@ -77,14 +67,13 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
     opt.config = load(config, common);
   }
   opt.stop_after_steps = stop_after;
-  opt.progress = ::isatty(STDERR_FILENO) != 0;
-  opt.interrupt = &g_interrupt;
-  install_signal_handlers();
+  experiment::StopSignal stop;
+  opt.interrupt = &stop.flag();
   const auto r = dqn::train(opt);
   if (!r.complete) {
     fmt::print(stderr, "stopped at step {} (episode {}); continue with: pendulum-dqn train --resume {}\n",
                r.total_steps, r.episodes, opt.run_dir.string());
-    return g_interrupt.load() ? 130 : 3;
+    return stop.requested() ? 130 : 3;
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
@@ -96,26 +85,19 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  std::vector<double> theta0 = rc.eval.theta0_rad();
+  experiment::EvalProtocol protocol = rc.eval;
   if (!theta0_deg.empty()) {
-    theta0.clear();
-    for (double d : theta0_deg) theta0.push_back(d * M_PI / 180.0);
+    for (double d : theta0_deg) protocol.explicit_theta0.push_back(d * M_PI / 180.0);
+    protocol.episodes = int(theta0_deg.size());
   }
-  std::ofstream traj;
-  dqn::TrajectorySink sink;
-  if (!trajectory.empty()) {
-    traj.open(trajectory);
-    if (!traj) throw std::runtime_error(trajectory + ": cannot write the trajectory");
-    traj << "episode_index,theta0,step,t,x,xdot,theta,thetadot,action,voltage,reward\n";
-    sink = [&](const dqn::TrajectoryRow& r) {
-      traj << fmt::format("{},{:.9g},{},{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{:.9g}\n", r.episode_index,
-                          r.theta0, r.step, r.t, r.state.x, r.state.xdot, r.state.theta, r.state.thetadot,
-                          r.action, r.voltage, r.reward);
-    };
-  }
+  std::vector<experiment::TrajectoryRow> rows;
+  experiment::EvalHooks hooks;
+  if (!trajectory.empty()) hooks.trajectory = [&](const experiment::TrajectoryRow& r) { rows.push_back(r); };
   dqn::EnvironmentSource envs(rc.env);
-  const auto results = dqn::evaluate_policy(net, envs.evaluation(), theta0, sink);
-  const double score = dqn::mean_score(results);
+  const auto result = dqn::evaluate_policy(net, envs.evaluation(), protocol, hooks);
+  if (!trajectory.empty()) experiment::write_trajectory_csv(trajectory, rows);
+  const auto& results = result.episodes;
+  const double score = result.score;
   if (json) {
     std::string eps;
     for (const auto& r : results)
@@ -128,7 +110,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
       fmt::print("{:>3}  {:>8.3f}°  {:>8.4f}  {:>6}\n", e, results[e].theta0 * 180.0 / M_PI,
                  results[e].normalised_return, results[e].length);
     fmt::print("score {:.4f} (mean normalised return of {} greedy episodes; checkpoint from step {}, U = {} V)\n",
-               score, results.size(), ck.train_step(), rc.model.U);
+               score, results.size(), ck.train_step(), envs.evaluation().plant().amplitude());
   }
   return 0;
 }
@@ -137,7 +119,8 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  install_signal_handlers();
+  experiment::StopSignal stop;
+  const std::atomic<bool>& g_interrupt = stop.flag();
   auto env = env::make_environment(rc.env);
   nn::Vector a, b;
   float obs[sim::kObservationSize];
@@ -173,10 +156,10 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
     }
   } catch (...) {
     // Leave the motor at 0 V on the way out, whatever failed.
-    if (in_episode) try { env->step(1); } catch (...) {}
+    if (in_episode) env->stop();
     throw;
   }
-  if (in_episode) try { env->step(1); } catch (...) {}
+  if (in_episode) env->stop();
   auto quantile = [](std::vector<double> v, double q) {
     if (v.empty()) return double(NAN);
     std::sort(v.begin(), v.end());
@@ -196,7 +179,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"pendulum-dqn: DQN swing-up agent (Israilov et al. 2023, paper.md §4)"};
+  CLI::App app{"pendulum-dqn: DQN swing-up agent (Israilov et al. 2023; docs/model.md)"};
   app.require_subcommand(1);
   Common common;
   auto add_common = [&](CLI::App* s) {

@@ -224,7 +224,6 @@ void LliClient::reconnect() {
   impl_->holds_lease = false;
   impl_->open();
 }
-std::uint64_t LliClient::next_request_id() const { return impl_->request_id; }
 
 RemoteInfo LliClient::hello() {
   impl_->request.mutable_hello()->set_client_name(impl_->name);

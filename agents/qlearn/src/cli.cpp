@@ -19,7 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/config.hpp"
+#include "pendulum/base/files.hpp"
+#include "pendulum/experiment/run_folder.hpp"
+#include "pendulum/experiment/session.hpp"
 #include "pendulum/qlearn/agent.hpp"
 #include "pendulum/qlearn/checkpoint.hpp"
 #include "pendulum/qlearn/config.hpp"
@@ -30,9 +33,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) { g_stop.store(true); }
-
 // CPU time of this thread: the bench's clock, so that other work on a shared machine does not
 // count against the figure ("steps per second on one core").
 double thread_cpu_s() {
@@ -40,44 +40,6 @@ double thread_cpu_s() {
   ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
-
-double monotonic_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// train.log plus stderr; the terminal progress line is erased before each log line.
-class RunLog {
- public:
-  explicit RunLog(const fs::path& file) : tty_(::isatty(STDERR_FILENO) == 1) {
-    if (!file.empty()) {
-      file_ = std::fopen(file.c_str(), "a");
-      if (!file_) throw std::runtime_error(file.string() + ": cannot open the log");
-    }
-  }
-  ~RunLog() {
-    if (progress_shown_) std::fputs("\n", stderr);
-    if (file_) std::fclose(file_);
-  }
-  void line(const std::string& s) {
-    if (file_) {
-      std::fprintf(file_, "%s\n", s.c_str());
-      std::fflush(file_);
-    }
-    std::fprintf(stderr, "%s%s\n", progress_shown_ ? "\r\033[K" : "", s.c_str());
-    progress_shown_ = false;
-  }
-  void progress(const std::string& s) {
-    std::fprintf(stderr, "\r\033[K%s", s.c_str());
-    std::fflush(stderr);
-    progress_shown_ = true;
-  }
-  bool tty() const { return tty_; }
-
- private:
-  std::FILE* file_ = nullptr;
-  bool tty_;
-  bool progress_shown_ = false;
-};
 
 std::string describe_table(const Grid& g) {
   std::string cells;
@@ -89,7 +51,7 @@ std::string describe_table(const Grid& g) {
 std::string describe_env(const RunConfig& c) {
   if (fast_twin_applicable(c.env))
     return fmt::format("local twin, fast path ({} model, U = {} V)", sim::to_string(c.model.model), c.model.U);
-  if (c.env.endpoint == "local")
+  if (c.env.in_process())
     return fmt::format("local twin via sim::Environment ({} model, U = {} V)", sim::to_string(c.model.model), c.model.U);
   return "daemon at " + c.env.endpoint;
 }
@@ -123,15 +85,6 @@ std::string dump(const YAML::Node& root) {
   return std::string(out.c_str()) + "\n";
 }
 
-void append_header_if_empty(std::FILE* f, const char* header) {
-  std::fseek(f, 0, SEEK_END);
-  if (std::ftell(f) == 0) std::fputs(header, f);
-}
-
-std::string json_number(double v) {
-  return std::isfinite(v) ? fmt::format("{}", v) : std::string("null");
-}
-
 // ---------------------------------------------------------------- train
 struct TrainArgs {
   std::string config, run_dir, resume, env;
@@ -142,129 +95,111 @@ struct TrainArgs {
 int cmd_train(const TrainArgs& a) {
   const bool resuming = !a.resume.empty();
   const fs::path resume_dir = a.resume;
-  if (!resuming && a.config.empty()) throw agents::ConfigError("train: --config FILE is required (or --resume DIR)");
-  if (!resuming && a.run_dir.empty()) throw agents::ConfigError("train: --run-dir DIR is required");
+  if (!resuming && a.config.empty()) throw base::ConfigError("train: --config FILE is required (or --resume DIR)");
+  if (!resuming && a.run_dir.empty()) throw base::ConfigError("train: --run-dir DIR is required");
   const fs::path config_file = !a.config.empty() ? fs::path(a.config) : resume_dir / "config.yaml";
   const fs::path run_dir = !a.run_dir.empty() ? fs::path(a.run_dir) : resume_dir;
   const std::string source = config_file.string();
-
-  const YAML::Node root = agents::load_config(config_file, with_env_override(a.sets, a.env));
+  const YAML::Node root = base::load_config(config_file, with_env_override(a.sets, a.env));
   const RunConfig cfg = read_run_config(root, source);
-  const std::string config_text = dump(root);
 
-  std::optional<Checkpoint> checkpoint;
-  if (resuming) checkpoint = read_checkpoint(resume_dir / "checkpoint.bin");
-
-  fs::create_directories(run_dir);
-  const bool same_dir = resuming && fs::equivalent(run_dir, resume_dir);
-  if (!same_dir) {
-    // A folder whose start failed (say, the daemon was unreachable) holds no checkpoint: reuse it.
-    for (const char* f : {"checkpoint.bin", "summary.json"})
-      if (fs::exists(run_dir / f))
-        throw agents::ConfigError(fmt::format(
-            "train: {} already holds a run ({} exists); continue it with --resume {} or choose another --run-dir",
-            run_dir.string(), f, run_dir.string()));
-    for (const char* f : {"learning.csv", "inference.csv", "train.log"}) {
-      fs::remove(run_dir / f);
-      if (resuming && fs::exists(resume_dir / f)) fs::copy_file(resume_dir / f, run_dir / f);
-    }
-  }
-
+  // The state: a fresh table, or the checkpoint's (nothing in the folders is touched before the
+  // checkpoint has been read and accepted).
   Agent agent(cfg, make_grid(cfg, source));
-  if (checkpoint) {
-    restore(agent, std::move(*checkpoint), source);
-    checkpoint.reset();
-    const Progress& p = agent.progress();
-    // Rows written after the checkpoint belong to training that the table no longer holds.
-    for (auto [name, bytes] : {std::pair{"learning.csv", p.learning_csv_bytes},
-                               std::pair{"inference.csv", p.inference_csv_bytes}})
-      if (fs::exists(run_dir / name) && fs::file_size(run_dir / name) > bytes) fs::resize_file(run_dir / name, bytes);
-    fs::remove(run_dir / "summary.json");  // the run is not complete while it trains on
+  if (resuming) {
+    restore(agent, read_checkpoint(resume_dir / "checkpoint.bin"), source);
     if (agent.finished())
-      throw agents::ConfigError(fmt::format(
+      throw base::ConfigError(fmt::format(
           "train --resume: the run in {} has finished its {} episodes; raise qlearning.episodes "
           "(or total_steps) with --set to train on", resume_dir.string(), cfg.q.episodes));
   }
-  agents::write_file_atomically(run_dir / "config.yaml", config_text);
+  Progress& p = agent.progress();
+  experiment::RunFolder run =
+      resuming ? experiment::RunFolder::resume(run_dir, resume_dir, "checkpoint.bin",
+                                               {p.learning_csv_bytes, p.inference_csv_bytes})
+               : experiment::RunFolder::start(run_dir, "checkpoint.bin");
+  const std::string config_text = dump(root);
+  run.write_config(config_text);
+  experiment::RunLog log(run.file("train.log"));
 
-  RunLog log(run_dir / "train.log");
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> learning(std::fopen((run_dir / "learning.csv").c_str(), "a"), &std::fclose);
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> inference(std::fopen((run_dir / "inference.csv").c_str(), "a"), &std::fclose);
-  if (!learning || !inference) throw std::runtime_error(run_dir.string() + ": cannot open the CSV files");
-  std::setvbuf(learning.get(), nullptr, _IOFBF, 1 << 20);
-  append_header_if_empty(learning.get(), "episode,return,length,cumulative_steps,wall_s,epsilon\n");
-  append_header_if_empty(inference.get(), "train_step,episode_index,theta0,return,length\n");
-
-  log.line(fmt::format("pendulum-qlearn train{} in {}: seed {}, {} episodes{}, environment: {}",
-                       resuming ? fmt::format(" (resumed at episode {}, step {})", agent.progress().episode,
-                                              agent.progress().steps)
-                                : std::string(),
-                       run_dir.string(), cfg.seed, cfg.q.episodes,
-                       cfg.q.total_steps ? fmt::format(" or {} steps", cfg.q.total_steps) : std::string(),
-                       describe_env(cfg)));
-  log.line(describe_table(agent.grid()));
+  log.line(p.wall_s, fmt::format("pendulum-qlearn train{} in {}: seed {}, {} episodes{}, environment: {}",
+                                 resuming ? fmt::format(" (resumed at episode {}, step {})", p.episode, p.steps)
+                                          : std::string(),
+                                 run_dir.string(), cfg.seed, cfg.q.episodes,
+                                 cfg.q.total_steps ? fmt::format(" or {} steps", cfg.q.total_steps) : std::string(),
+                                 describe_env(cfg)));
+  log.line(p.wall_s, describe_table(agent.grid()));
 
   auto save = [&](const fs::path& file) {
-    std::fflush(learning.get());
-    std::fflush(inference.get());
-    agent.progress().learning_csv_bytes = std::uint64_t(std::ftell(learning.get()));
-    agent.progress().inference_csv_bytes = std::uint64_t(std::ftell(inference.get()));
+    const experiment::CsvBytes bytes = run.flush();
+    p.learning_csv_bytes = bytes.learning;
+    p.inference_csv_bytes = bytes.inference;
     write_checkpoint(file, agent, config_text);
   };
 
+  experiment::StopSignal stop;
   TrainHooks h;
-  h.learning_csv = learning.get();
-  h.inference_csv = inference.get();
-  h.log = [&](const std::string& s) { log.line(s); };
-  h.clock = monotonic_s;
-  h.stop = &g_stop;
+  h.run = &run;
+  h.log = [&](const std::string& s) { log.line(p.wall_s, s); };
+  h.clock = experiment::monotonic_s;
+  h.stop = &stop.flag();
   h.stop_after_episodes = a.stop_after_episodes;
   h.checkpoint = [&] {
-    save(run_dir / "checkpoint.bin");
-    log.line(fmt::format("checkpoint at step {} (episode {})", agent.progress().steps, agent.progress().episode));
+    save(run.file("checkpoint.bin"));
+    log.line(p.wall_s, fmt::format("checkpoint at step {} (episode {})", p.steps, p.episode));
   };
-  if (cfg.q.save_best) h.new_best = [&] { save(run_dir / "qtable_best.bin"); };
-  if (log.tty()) {
-    h.progress = [&, last_t = monotonic_s(), last_steps = agent.progress().steps](
-                     const Progress& p, double eps, double avg) mutable {
-      const double now = monotonic_s();
-      const double rate = double(p.steps - last_steps) / std::max(1e-9, now - last_t);
+  if (cfg.q.save_best) h.new_best = [&] { save(run.file("qtable_best.bin")); };
+  if (log.terminal()) {
+    h.progress = [&, last_t = experiment::monotonic_s(), last_steps = p.steps](
+                     const Progress& q, double eps, double avg) mutable {
+      const double now = experiment::monotonic_s();
+      const double rate = double(q.steps - last_steps) / std::max(1e-9, now - last_t);
       last_t = now;
-      last_steps = p.steps;
+      last_steps = q.steps;
       log.progress(fmt::format("step {:.3e}  {:.3g} steps/s  episode {}  eps {:.3f}  avg300 {:+.3f}  best {:+.3f}",
-                               double(p.steps), rate, p.episode, eps, avg, p.best_score));
+                               double(q.steps), rate, q.episode, eps, avg, q.best_score));
     };
   }
 
-  g_stop.store(false);
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  const double t0 = monotonic_s();
-  const std::uint64_t steps0 = agent.progress().steps;
-  const bool done = with_environment(cfg, [&](auto& env, auto& eval_env) { return agent.train(env, eval_env, h); });
-  const double elapsed = monotonic_s() - t0;
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  const double t0 = experiment::monotonic_s();
+  const std::uint64_t steps0 = p.steps;
+  std::string plant;
+  const bool done = with_environment(cfg, [&](auto& env, auto& eval_env) {
+    if constexpr (requires { env.environment(); }) plant = env::describe_plant(env.environment());
+    return agent.train(env, eval_env, h);
+  });
+  const double rate = double(p.steps - steps0) / std::max(1e-9, experiment::monotonic_s() - t0);
+  // The plant's own parameters: the fast twin's are the configuration's by construction.
+  if (plant.empty())
+    plant = fmt::format("# The plant this run acted on.\nenvironment: \"local twin, fast path\"\ndt: {}\nU: {}\n",
+                        cfg.model.dt, cfg.model.U);
+  base::write_file_atomically(run.file("plant.yaml"), plant);
 
-  save(run_dir / "checkpoint.bin");
-  const Progress& p = agent.progress();
-  const double rate = double(p.steps - steps0) / std::max(1e-9, elapsed);
+  save(run.file("checkpoint.bin"));
   if (!done) {
-    log.line(fmt::format("stopped at episode {}, step {} ({:.3g} steps/s); continue with: pendulum-qlearn train --resume {}",
-                         p.episode, p.steps, rate, run_dir.string()));
-    return g_stop.load() ? 130 : 0;
+    log.line(p.wall_s, fmt::format("stopped at episode {}, step {} ({:.3g} steps/s); continue with: pendulum-qlearn "
+                                   "train --resume {}", p.episode, p.steps, rate, run_dir.string()));
+    return stop.requested() ? 130 : 0;
   }
-  log.line(fmt::format("done: {} episodes, {} steps in {:.1f} s ({:.3g} steps/s); best score {:.4f} at step {}, final {:.4f}",
-                       p.episode, p.steps, p.wall_s, rate, p.best_score, p.best_step, p.last_score));
-  const std::string summary = fmt::format(
-      "{{\"best_score\": {}, \"best_step\": {}, \"total_steps\": {}, \"wall_s\": {}, \"episodes\": {}, "
-      "\"final_score\": {}, \"evaluations\": {}, \"steps_per_s\": {}, \"seed\": {}, \"model\": \"{}\", "
-      "\"environment\": \"{}\", \"q_table_entries\": {}, \"q_table_mb\": {}}}\n",
-      json_number(p.best_score), p.best_step, p.steps, json_number(p.wall_s), p.episode,
-      json_number(p.last_score), p.evaluations, json_number(rate), cfg.seed, sim::to_string(cfg.model.model),
-      fast_twin_applicable(cfg.env) ? "local-fast" : cfg.env.endpoint, agent.grid().entries(),
-      json_number(double(agent.grid().bytes()) / (1024.0 * 1024.0)));
-  agents::write_file_atomically(run_dir / "summary.json", summary);  // last: marks the run complete
+  log.line(p.wall_s, fmt::format("done: {} episodes, {} steps in {:.1f} s ({:.3g} steps/s); best score {:.4f} at "
+                                 "step {}, final {:.4f}", p.episode, p.steps, p.wall_s, rate, p.best_score,
+                                 p.best_step, p.last_score));
+  experiment::Json summary;
+  summary.set("agent", std::string("qlearning"))
+      .set("best_score", p.best_score)
+      .set("best_step", p.best_step)
+      .set("total_steps", p.steps)
+      .set("wall_s", p.wall_s)
+      .set("episodes", p.episode)
+      .set("final_score", p.last_score)
+      .set("evaluations", p.evaluations)
+      .set("steps_per_s", rate)
+      .set("seed", cfg.seed)
+      .set("model", std::string(sim::to_string(cfg.model.model)))
+      .set("environment", fast_twin_applicable(cfg.env) ? std::string("local-fast") : cfg.env.endpoint)
+      .set("q_table_entries", std::uint64_t(agent.grid().entries()))
+      .set("q_table_mb", double(agent.grid().bytes()) / (1024.0 * 1024.0));
+  run.write_summary(summary);  // last: marks the run complete
   return 0;
 }
 
@@ -297,33 +232,30 @@ int cmd_eval(const EvalArgs& a) {
   const std::string source = a.config.empty() ? a.checkpoint + " (its configuration)" : a.config;
   RunConfig cfg;
   try {
-    cfg = read_run_config(agents::load_config(config_file, with_env_override(a.sets, a.env)), source);
-  } catch (const agents::ConfigError& e) {
+    cfg = read_run_config(base::load_config(config_file, with_env_override(a.sets, a.env)), source);
+  } catch (const base::ConfigError& e) {
     std::string m = e.what();
     if (!temporary.empty() && m.rfind(temporary.string(), 0) == 0) m = source + m.substr(temporary.string().size());
-    throw agents::ConfigError(m);
+    throw base::ConfigError(m);
   }
   Agent agent(cfg, make_grid(cfg, source));
   restore(agent, std::move(c), source);
   const EvalResult r = with_environment(cfg, [&](auto& env, auto&) { return agent.evaluate(env); });
-  std::string returns, lengths, thetas;
-  for (std::size_t i = 0; i < r.returns.size(); ++i) {
-    returns += fmt::format("{}{}", i ? ", " : "", r.returns[i]);
-    lengths += fmt::format("{}{}", i ? ", " : "", r.lengths[i]);
-    thetas += fmt::format("{}{}", i ? ", " : "", r.theta0[i]);
+  std::vector<double> returns, lengths, thetas;
+  for (const auto& e : r.episodes) {
+    returns.push_back(e.normalised_return);
+    lengths.push_back(e.length);
+    thetas.push_back(e.theta0);
   }
-  std::printf("{\"score\": %s, \"train_step\": %llu, \"episodes\": %zu, \"theta0\": [%s], \"returns\": [%s], \"lengths\": [%s]}\n",
-              json_number(r.score).c_str(), (unsigned long long)agent.progress().steps, r.returns.size(),
-              thetas.c_str(), returns.c_str(), lengths.c_str());
-  if (!a.out.empty()) {
-    const std::string tmp = a.out + ".tmp";
-    std::FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f) throw std::runtime_error(tmp + ": cannot write");
-    std::fputs("train_step,episode_index,theta0,return,length\n", f);
-    Agent::write_inference_rows(f, agent.progress().steps, r);
-    if (std::fclose(f) != 0) throw std::runtime_error(tmp + ": cannot write");
-    fs::rename(tmp, a.out);
-  }
+  experiment::Json out;
+  out.set("score", r.score)
+      .set("train_step", agent.progress().steps)
+      .set("episodes", std::uint64_t(r.episodes.size()))
+      .set("theta0", thetas)
+      .set("returns", returns)
+      .set("lengths", lengths);
+  std::fputs(out.text().c_str(), stdout);
+  if (!a.out.empty()) experiment::write_inference_csv(a.out, agent.progress().steps, r);
   return 0;
 }
 
@@ -361,7 +293,7 @@ double median(std::vector<double> v) {
 double bench_training(const RunConfig& c) {
   Agent agent(c, make_grid(c, "bench"));
   TrainHooks h;
-  h.clock = monotonic_s;
+  h.clock = experiment::monotonic_s;
   double t0 = 0.0, t1 = 0.0;
   with_environment(c, [&](auto& env, auto& eval_env) {
     t0 = thread_cpu_s();
@@ -413,7 +345,7 @@ int cmd_bench(const BenchArgs& a) {
 }  // namespace
 
 int main_cli(int argc, char** argv) {
-  CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (Israilov et al. 2023, paper.md §4)"};
+  CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (Israilov et al. 2023; docs/model.md)"};
   app.require_subcommand(1);
 
   TrainArgs ta;

@@ -4,13 +4,13 @@
 
 #include <cmath>
 
-#include "pendulum/agents/config.hpp"
+#include "pendulum/base/model_config.hpp"
 
 namespace pendulum::qlearn {
 namespace {
 
-using agents::ConfigError;
-using agents::ConfigMap;
+using base::ConfigError;
+using ConfigMap = base::ConfigSection;
 
 std::uint64_t read_count(ConfigMap& m, const std::string& key, std::uint64_t def, bool allow_zero) {
   // Read as double so that 1e9 and 1_000_000_000-free spellings both work; refuse fractions.
@@ -28,14 +28,6 @@ double read_positive(ConfigMap& m, const std::string& key, double def) {
 
 }  // namespace
 
-double EvalSettings::theta0(int i) const {
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
-  if (episodes == 1) return theta0_first_deg * kDeg;
-  // numpy.linspace: start + i*step, the last value set to stop exactly.
-  const double step = (theta0_last_deg - theta0_first_deg) / double(episodes - 1);
-  return (i == episodes - 1 ? theta0_last_deg : double(i) * step + theta0_first_deg) * kDeg;
-}
-
 RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   RunConfig c;
   ConfigMap top(root, source);
@@ -44,8 +36,8 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
     top.fail("seed", "must be a whole number >= 0");
   c.seed = std::uint64_t(seed);
   try {
-    c.model = agents::read_parameters(top.child("model"));
-    c.task = agents::read_task(top.child("task"));
+    c.model = base::read_model(top.child("model"));
+    c.task = base::read_task(top.child("task"));
   } catch (const ConfigError& e) {
     // Range errors from sim's validation do not know the file; add it.
     const std::string m = e.what();
@@ -53,37 +45,12 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
     throw ConfigError(source + ": " + m);
   }
 
-  {
-    ConfigMap e = top.child("env");
-    c.env.endpoint = e.get<std::string>("endpoint", "local");
-    const auto& ep = c.env.endpoint;
-    if (ep != "local" && ep.rfind("tcp://", 0) != 0 && ep.rfind("ipc://", 0) != 0)
-      e.fail("endpoint", "= '" + ep + "': expected local, tcp://host:port or ipc://path");
-    c.env.action_noise_percent = e.get<double>("action_noise_percent", 0.0);
-    if (!(c.env.action_noise_percent >= 0.0) || !std::isfinite(c.env.action_noise_percent))
-      e.fail("action_noise_percent", "must be a finite number >= 0");
-    c.env.timeout_ms = e.get<int>("timeout_ms", c.env.timeout_ms);
-    if (c.env.timeout_ms <= 0) e.fail("timeout_ms", "must be > 0");
-    e.finish();
-  }
-  {
-    ConfigMap e = top.child("eval");
-    c.eval.every_steps = read_count(e, "every_steps", c.eval.every_steps, true);
-    c.eval.per_decade = read_count(e, "per_decade", c.eval.per_decade, true);
-    if (e.has("theta0_deg")) {
-      const auto v = e.get<std::vector<double>>("theta0_deg", {});
-      if (v.size() != 2 || !std::isfinite(v[0]) || !std::isfinite(v[1]))
-        e.fail("theta0_deg", "must be [first, last] in degrees (the paper: [10, -10])");
-      c.eval.theta0_first_deg = v[0];
-      c.eval.theta0_last_deg = v[1];
-    }
-    c.eval.episodes = int(read_count(e, "episodes", std::uint64_t(c.eval.episodes), false));
-    e.finish();
-  }
+  env::read_environment(top.child("env"), c.env);
+  c.eval = experiment::read_eval_protocol(top.child("eval"), {.per_decade = true, .target = false});
   {
     ConfigMap q = top.child("qlearning");
     auto& s = c.q;
-    s.limits[0] = c.task.x_max;  // paper.md §4: x digitised over ±x_max
+    s.limits[0] = c.task.x_max;  // docs/model.md: x digitised over ±x_max
     if (q.has("bins") && root["qlearning"]["bins"].IsSequence()) {
       // The paper's spelling: a list in its order (sin theta, cos theta, thetadot, x, xdot).
       const auto v = q.get<std::vector<int>>("bins", {});

@@ -1,7 +1,7 @@
 #pragma once
-// The agent YAML of pendulum-dqn: seed, model, task, env, eval (the team's shared layout) and the
-// `dqn:` section, whose keys are named as in paper.md §4 / Stable-Baselines3 so that the paper's
-// hyperparameters can be copied across unchanged.
+// The agent YAML of pendulum-dqn: seed, model, task, env, eval (the layout every agent shares) and
+// the `dqn:` section, whose keys are named as in docs/model.md / Stable-Baselines3 so that the
+// paper's hyperparameters can be copied across unchanged.
 #include <yaml-cpp/yaml.h>
 
 #include <cstdint>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pendulum/env/make_environment.hpp"
+#include "pendulum/experiment/protocol.hpp"
 #include "pendulum/nn/mlp.hpp"
 #include "pendulum/sim/parameters.hpp"
 #include "pendulum/sim/task.hpp"
@@ -48,16 +49,7 @@ struct DqnConfig {
   int resolved_threads() const;
 };
 
-struct EvalConfig {
-  int every_steps = 5000;                   // 0 = never during training
-  double theta0_first_deg = 10.0;           // linspace(first, last, episodes), endpoints included
-  double theta0_last_deg = -10.0;
-  int episodes = 10;
-  double target_score = 0.90;               // summary.json reports when it was first reached
-  bool stop_at_target = false;              // end the run once the target score is reached
-
-  std::vector<double> theta0_rad() const;
-};
+using EvalConfig = experiment::EvalProtocol;  // `eval:` with target_score and stop_at_target
 
 struct RunConfig {
   std::uint64_t seed = 1;
@@ -69,7 +61,7 @@ struct RunConfig {
   std::string yaml;            // the whole configuration as used (after --set), for the run folder
 };
 
-// Reads and validates every section; throws agents::ConfigError naming the key and `source`.
+// Reads and validates every section; throws base::ConfigError naming the key and `source`.
 RunConfig read_run_config(const YAML::Node& root, const std::string& source);
 
 }  // namespace pendulum::dqn

@@ -65,10 +65,13 @@ class Learner {
   nn::Mlp& online() { return online_; }
   nn::Mlp& target() { return target_; }
   const nn::Mlp& online() const { return online_; }
+  const nn::Mlp& target() const { return target_; }
   nn::Adam& optimizer() { return adam_; }
+  const nn::Adam& optimizer() const { return adam_; }
   std::int64_t gradient_steps() const { return adam_.steps; }
   bool caches_target() const { return config_.target_cache; }
   TargetCache& target_cache() { return cache_; }
+  const TargetCache& target_cache() const { return cache_; }
 
  private:
   struct Shard;

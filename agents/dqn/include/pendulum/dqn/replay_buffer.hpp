@@ -38,6 +38,12 @@ class ReplayBuffer {
   std::vector<float>& rewards() { return reward_; }
   std::vector<std::uint8_t>& dones() { return done_; }
   std::vector<std::uint64_t>& serials() { return serial_; }
+  const std::vector<float>& observations() const { return obs_; }
+  const std::vector<float>& next_observations() const { return next_obs_; }
+  const std::vector<std::uint8_t>& actions() const { return action_; }
+  const std::vector<float>& rewards() const { return reward_; }
+  const std::vector<std::uint8_t>& dones() const { return done_; }
+  const std::vector<std::uint64_t>& serials() const { return serial_; }
   void restore_counters(int position, bool full, std::uint64_t added);
 
  private:

@@ -1,6 +1,8 @@
 #pragma once
-// `pendulum-dqn train`: the DQN loop of paper.md §4 with the evaluation protocol of §3, writing a
-// run folder (config.yaml, learning.csv, inference.csv, best.pb, last.pb, train.log, summary.json).
+// `pendulum-dqn train`: the DQN of docs/model.md (algorithm.hpp) in episodes, with the evaluation
+// protocol of docs/evaluation.md, writing a run folder
+// (agents/experiment: config.yaml, plant.yaml, learning.csv, inference.csv, best.pb, last.pb,
+// train.log, summary.json).
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -17,7 +19,7 @@ struct TrainOptions {
   bool resume = false;                 // continue run_dir from its last.pb
   // Stop (as if interrupted) at the first episode end at or after this many steps; < 0 = never.
   std::int64_t stop_after_steps = -1;
-  bool progress = false;               // one self-overwriting progress line on stderr
+  bool echo_log = true;                // train.log lines also on stderr (plus a progress line on a terminal)
   const std::atomic<bool>* interrupt = nullptr;  // set by a signal handler: stop at episode end
   // Observers for tests: called right after each target update, with the env step and the
   // online and target parameter vectors.
@@ -33,7 +35,7 @@ struct TrainResult {
   double wall_s = 0.0;
 };
 
-// Throws agents::ConfigError / std::runtime_error with a message naming the file at fault.
+// Throws base::ConfigError / std::runtime_error with a message naming the file at fault.
 TrainResult train(const TrainOptions& options);
 
 }  // namespace pendulum::dqn

@@ -98,7 +98,6 @@ class LliClient {
   bool holds_lease() const;
   // Sends arbitrary bytes as one frame and returns the reply frame (protocol tests).
   std::string request_raw(const std::string& bytes);
-  std::uint64_t next_request_id() const;
   const std::string& endpoint() const;
 
  private:

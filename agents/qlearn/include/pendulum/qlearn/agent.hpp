@@ -1,7 +1,8 @@
 #pragma once
-// Tabular Q-learning as paper.md §4 describes it, in one place: Agent::train reads top to bottom
-// (epsilon per episode, epsilon-greedy behaviour, the Q-learning target, the periodic greedy
-// evaluation of §3). The training step allocates nothing; the table is one flat float32 array.
+// Tabular Q-learning as docs/model.md describes the paper's agent, in one place: Agent::train reads
+// top to bottom (epsilon per episode, epsilon-greedy behaviour, the Q-learning target, the periodic
+// greedy evaluation of docs/evaluation.md). Its whole state is the table plus Progress, which is
+// what the checkpoint holds. The training step allocates nothing; the table is one flat float32 array.
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -13,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "pendulum/experiment/protocol.hpp"
+#include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/qlearn/config.hpp"
 #include "pendulum/qlearn/environments.hpp"
 #include "pendulum/qlearn/grid.hpp"
@@ -71,16 +74,11 @@ struct Progress {
   Rng rng;
 };
 
-struct EvalResult {
-  double score = 0.0;  // mean normalised return
-  std::vector<double> theta0, returns;
-  std::vector<int> lengths;
-};
+using experiment::EvalResult;
 
 // Where training reports to; every member is optional.
 struct TrainHooks {
-  std::FILE* learning_csv = nullptr;
-  std::FILE* inference_csv = nullptr;
+  experiment::RunFolder* run = nullptr;  // learning.csv and inference.csv rows
   std::function<void(const std::string&)> log;
   // Called about once per second of `clock` (a terminal progress line).
   std::function<void(const Progress&, double epsilon, double moving_average)> progress;
@@ -91,7 +89,7 @@ struct TrainHooks {
   std::uint64_t stop_after_episodes = 0;     // 0: none; else stop (incomplete) at this episode
 };
 
-// The Q-learning update (paper.md §4) on one entry: Q(s,a) += alpha (target - Q(s,a)).
+// The Q-learning update (docs/model.md) on one entry: Q(s,a) += alpha (target - Q(s,a)).
 inline void q_update(float* q_s, const float* q_next, int a, double reward, bool bootstrap,
                      double alpha, double gamma) {
   const double best_next = std::max({q_next[0], q_next[1], q_next[2]});
@@ -113,7 +111,7 @@ class Agent {
   Agent(const RunConfig& config, Grid grid)
       : config_(config), grid_(std::move(grid)), table_(grid_.entries(), 0.0f) {
     progress_.rng = Rng(config.seed);
-    progress_.next_eval_step = next_eval_after(0);
+    progress_.next_eval_step = config.eval.next_after(0);
     progress_.next_checkpoint_step = config.q.checkpoint_every_steps;
   }
 
@@ -204,35 +202,13 @@ class Agent {
     return true;
   }
 
-  // The greedy evaluation of paper.md §3: episodes from theta0 = linspace(first, last, n), at rest.
+  // The greedy episodes of the evaluation protocol (docs/evaluation.md).
   template <class Env>
   EvalResult evaluate(Env& env) const {
-    EvalResult r;
-    const EvalSettings& e = config_.eval;
-    const double norm = 1.0 / double(config_.task.episode_steps);
-    for (int i = 0; i < e.episodes; ++i) {
-      const double theta0 = e.theta0(i);
-      std::size_t state = grid_.state_index(env.reset(sim::State{0.0, 0.0, theta0, 0.0}));
-      double ret = 0.0;
-      int length = 0;
-      for (;;) {
-        const Step st = env.step(greedy_action(table_.data() + state * kActions));
-        state = grid_.state_index(st.observation);
-        ret += st.reward;
-        ++length;
-        if (st.terminated || st.truncated) break;
-      }
-      r.theta0.push_back(theta0);
-      r.returns.push_back(ret * norm);
-      r.lengths.push_back(length);
-      r.score += ret * norm / e.episodes;
-    }
-    return r;
+    return experiment::evaluate(env, config_.eval, config_.task.episode_steps, [this](const sim::Observation& o) {
+      return greedy_action(table_.data() + grid_.state_index(o) * kActions);
+    });
   }
-
-  // The next evaluation point after `steps`: multiples of eval.every_steps, plus (per_decade > 0)
-  // the rounded-up points 10^(k/per_decade).
-  std::uint64_t next_eval_after(std::uint64_t steps) const;
 
  private:
   template <class Env>
@@ -242,8 +218,8 @@ class Agent {
     ++P.evaluations;
     P.last_eval_step = P.steps;
     P.last_score = r.score;
-    P.next_eval_step = next_eval_after(P.steps);
-    if (h.inference_csv) write_inference_rows(h.inference_csv, P.steps, r);
+    P.next_eval_step = config_.eval.next_after(P.steps);
+    if (h.run) h.run->inference_rows(P.steps, r);
     const bool best = r.score > P.best_score;
     if (best) {
       P.best_score = r.score;
@@ -253,11 +229,6 @@ class Agent {
     if (best && h.new_best) h.new_best();
   }
   void write_learning_row(const TrainHooks& h, double epsilon);
- public:
-  // inference.csv rows (train_step, episode_index, theta0, return, length), shortest exact decimals.
-  static void write_inference_rows(std::FILE* f, std::uint64_t train_step, const EvalResult& r);
-
- private:
   std::string eval_line(double score, bool best) const;
   double moving_average() const;
 

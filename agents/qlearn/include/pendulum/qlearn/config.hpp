@@ -1,5 +1,5 @@
 #pragma once
-// The agent's configuration file (layout shared with pendulum-dqn: seed, model, task, env, eval,
+// The agent's configuration file (the layout every agent shares: seed, model, task, env, eval,
 // plus the `qlearning:` section). Every error names the file and the key.
 #include <yaml-cpp/yaml.h>
 
@@ -8,13 +8,14 @@
 #include <string>
 
 #include "pendulum/env/make_environment.hpp"
+#include "pendulum/experiment/protocol.hpp"
 #include "pendulum/qlearn/grid.hpp"
 #include "pendulum/sim/parameters.hpp"
 #include "pendulum/sim/task.hpp"
 
 namespace pendulum::qlearn {
 
-// `qlearning:` — names as in paper.md §4.
+// `qlearning:` — names as in docs/model.md.
 struct QLearningSettings {
   std::array<int, kDims> bins{10, 10, 10, 10, 10};         // n edges per dimension (n+1 cells)
   std::array<double, kDims> limits{0.36, 1.0, 1.0, 1.0, 12.0};  // x defaults to task.x_max
@@ -33,25 +34,16 @@ struct QLearningSettings {
   double epsilon_d() const { return double(episodes) * epsilon_decay_fraction; }
 };
 
-// `eval:` — the protocol of paper.md §3.
-struct EvalSettings {
-  std::uint64_t every_steps = 5000;
-  std::uint64_t per_decade = 0;  // extra evaluations at 10^(k/per_decade) steps (log x-axes)
-  double theta0_first_deg = 10.0, theta0_last_deg = -10.0;
-  int episodes = 10;
-  double theta0(int i) const;  // linspace(first, last, episodes)[i] in rad
-};
-
 struct RunConfig {
   std::uint64_t seed = 1;
   sim::Parameters model{};
   sim::TaskConfig task{};
   env::EnvironmentSpec env{};  // parameters, task and seed filled from the sections above
-  EvalSettings eval{};
+  experiment::EvalProtocol eval{};  // `eval:` with per_decade
   QLearningSettings q{};
 };
 
-// Reads and validates a whole configuration (throws agents::ConfigError naming file and key).
+// Reads and validates a whole configuration (throws base::ConfigError naming file and key).
 RunConfig read_run_config(const YAML::Node& root, const std::string& source);
 
 // The Q-table the settings describe; throws ConfigError if the grid is bad or over the limit.

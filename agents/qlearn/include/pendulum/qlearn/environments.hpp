@@ -5,7 +5,9 @@
 //   GenericEnv      any sim::Environment from env::make_environment: the daemon over ZeroMQ, or a
 //                   twin with noise or random resets.
 // FastTwin has the semantics of sim::Environment(TaskConfig, TwinPlant without action noise):
-// tests/qlearn/test_fast_twin.cpp checks that step for step.
+// tests/qlearn/test_fast_twin.cpp checks that step for step, bit for bit. It exists for speed: it
+// takes one sin/cos per step and hands the cosine to sim::reward, where sim::evaluate would take
+// its own, and inlines the frictionless basic step; `pendulum-qlearn bench` measures the loop.
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -28,7 +30,7 @@ struct Step {
 // draws nothing. Everything else goes through GenericEnv.
 inline bool fast_twin_applicable(const env::EnvironmentSpec& spec) {
   const auto m = spec.task.reset_mode;
-  return spec.endpoint == "local" && spec.action_noise_percent == 0.0 &&
+  return spec.in_process() && spec.action_noise_percent == 0.0 &&
          spec.task.measurement_noise_sigma_theta == 0.0 &&
          (m == sim::ResetMode::experimental || m == sim::ResetMode::goal ||
           m == sim::ResetMode::explicit_state);
@@ -122,7 +124,7 @@ class FastTwin {
 // Adapter for any sim::Environment (remote daemon, noisy twin).
 class GenericEnv {
  public:
-  explicit GenericEnv(std::unique_ptr<sim::Environment> env) : env_(std::move(env)) {}
+  explicit GenericEnv(std::unique_ptr<env::Environment> env) : env_(std::move(env)) {}
   sim::Observation reset() { return env_->reset(); }
   sim::Observation reset(const sim::State& start) { return env_->reset(start); }
   Step step(int action) {
@@ -130,10 +132,10 @@ class GenericEnv {
     return {t.observation, t.reward, t.terminated, t.truncated};
   }
   const sim::TaskConfig& task() const { return env_->task(); }
-  sim::Environment& environment() { return *env_; }
+  env::Environment& environment() { return *env_; }
 
  private:
-  std::unique_ptr<sim::Environment> env_;
+  std::unique_ptr<env::Environment> env_;
 };
 
 }  // namespace pendulum::qlearn

@@ -1,67 +1,21 @@
 #pragma once
-// Strict YAML for pendulum-lli (the daemon may not use agents/common): every error names the file
-// and the key, and keys nobody read are refused. Backends (twin, rig) read their own section with
-// the same class, so a typo anywhere in the file is reported the same way.
-#include <yaml-cpp/yaml.h>
-
-#include <memory>
-#include <set>
-#include <stdexcept>
+// Strict YAML for pendulum-lli: base/'s reader (shared with the agents; lli/ never depends on
+// agents/). Every error names the file and the key, and keys nobody read are refused. Backends
+// (twin, rig) read their own section with the same class, so a typo anywhere in the file is
+// reported the same way.
 #include <string>
 #include <vector>
 
+#include "pendulum/base/config.hpp"
+
 namespace pendulum::lli {
 
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ConfigError = base::ConfigError;
+using ConfigSection = base::ConfigSection;
 
 // Loads `file` and applies command-line overrides "a.b.c=value" (value parsed as YAML).
-YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides = {});
-
-// One mapping of the file; records the keys read so that finish() can refuse the others.
-class ConfigSection {
- public:
-  ConfigSection(YAML::Node node, std::string file, std::string path = "");
-
-  template <class T>
-  T get(const std::string& key, const T& default_value) {
-    YAML::Node n = lookup(key);
-    return n.IsDefined() ? convert<T>(n, key) : default_value;
-  }
-  template <class T>
-  T require(const std::string& key) {
-    YAML::Node n = lookup(key);
-    if (!n.IsDefined()) fail(key, "is required");
-    return convert<T>(n, key);
-  }
-  bool has(const std::string& key) const;
-  ConfigSection child(const std::string& key);  // a missing section reads as empty
-  // Marks `key` read and returns it (undefined if absent or null): for sections handed on.
-  YAML::Node raw(const std::string& key);
-  void finish() const;                          // throws ConfigError naming every unread key
-  [[noreturn]] void fail(const std::string& key, const std::string& message) const;
-  std::string key_path(const std::string& key) const;
-  const std::string& file() const { return file_; }
-  const std::string& path() const { return path_; }
-
- private:
-  // The value of `key`, or an undefined node when it is absent or null. (A default-constructed
-  // YAML::Node counts as defined, so absence must be spelled NodeType::Undefined.)
-  YAML::Node lookup(const std::string& key);
-  template <class T>
-  T convert(const YAML::Node& n, const std::string& key) {
-    try {
-      return n.as<T>();
-    } catch (const YAML::Exception&) {
-      fail(key, "has a value of the wrong type: '" + YAML::Dump(n) + "'");
-    }
-  }
-  YAML::Node node_;
-  std::string file_;
-  std::string path_;
-  std::shared_ptr<std::set<std::string>> read_;
-};
+inline YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides = {}) {
+  return base::load_config(file, overrides);
+}
 
 }  // namespace pendulum::lli

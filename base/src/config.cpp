@@ -1,10 +1,11 @@
-#include "pendulum/lli/config.hpp"
+#include "pendulum/base/config.hpp"
 
 #include <sstream>
 
-namespace pendulum::lli {
+namespace pendulum::base {
 
-YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides) {
+YAML::Node load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+  const std::string file = path.string();
   YAML::Node root;
   try {
     root = YAML::LoadFile(file);
@@ -91,4 +92,4 @@ void ConfigSection::finish() const {
   if (!unknown.empty()) throw ConfigError(file_ + ": unknown key(s) " + unknown);
 }
 
-}  // namespace pendulum::lli
+}  // namespace pendulum::base

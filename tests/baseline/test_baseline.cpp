@@ -19,7 +19,7 @@ baseline::Settings tuned() {  // config/baseline.yaml, the settings the README's
       .settings;
 }
 
-std::unique_ptr<sim::Environment> twin(const sim::Parameters& p) {
+std::unique_ptr<env::Environment> twin(const sim::Parameters& p) {
   env::EnvironmentSpec spec;
   spec.parameters = p;
   spec.seed = 7;
@@ -93,19 +93,19 @@ TEST_CASE("the baseline swings up from rest at 12 V and stays up", "[baseline]")
   baseline::EvalProtocol protocol;
   protocol.theta0_first_deg = protocol.theta0_last_deg = 0.0;
   protocol.episodes = 1;
-  std::vector<baseline::TrajectoryRow> rows;
+  std::vector<experiment::TrajectoryRow> rows;
   const auto r = baseline::evaluate(c, *env, protocol, &rows);
   REQUIRE(r.episodes.size() == 1);
   CHECK(r.episodes[0].length == 800);
-  CHECK(r.episodes[0].balance_steps > 500);
+  CHECK(r.balance_steps[0] > 500);
   // Upright (within 0.3 rad) and on the track for the whole last 10 s.
   REQUIRE(rows.size() == 801);  // the start state, then one row per step
   CHECK(rows[0].step == 0);
   CHECK(rows[0].action == -1);
   CHECK(rows[800].step == 800);
   for (size_t i = 600; i < rows.size(); ++i) {
-    CHECK(std::fabs(sim::wrap_angle(rows[i].theta - std::numbers::pi)) < 0.3);
-    CHECK(std::fabs(rows[i].x) < 0.36);
+    CHECK(std::fabs(sim::wrap_angle(rows[i].state.theta - std::numbers::pi)) < 0.3);
+    CHECK(std::fabs(rows[i].state.x) < 0.36);
   }
   CHECK(r.score > 0.7);
 }
@@ -133,7 +133,7 @@ TEST_CASE("the baseline config is read strictly", "[baseline]") {
                     Catch::Contains("eval.episodes"));
   const auto c = baseline::read_run_config(file, {"model.U=7.1", "eval.episodes=3"});
   CHECK(c.env.parameters.U == 7.1);
-  CHECK(c.eval.start_angles().size() == 3);
-  CHECK(c.eval.start_angles().front() == Approx(10.0 * std::numbers::pi / 180));
-  CHECK(c.eval.start_angles().back() == Approx(-10.0 * std::numbers::pi / 180));
+  CHECK(c.eval.theta0_rad().size() == 3);
+  CHECK(c.eval.theta0_rad().front() == Approx(10.0 * std::numbers::pi / 180));
+  CHECK(c.eval.theta0_rad().back() == Approx(-10.0 * std::numbers::pi / 180));
 }
