@@ -143,15 +143,18 @@ TEST_CASE("summary.json is typed JSON") {
 }
 
 TEST_CASE("SIGINT and SIGTERM set the stop flag, and the old handlers come back") {
+  struct sigaction before {}, inside {}, after {};
+  ::sigaction(SIGTERM, nullptr, &before);  // the test runner's own handler, or the default
   {
     experiment::StopSignal stop;
     CHECK_FALSE(stop.requested());
+    ::sigaction(SIGTERM, nullptr, &inside);
+    CHECK(inside.sa_handler != before.sa_handler);
     std::raise(SIGTERM);
     CHECK(stop.requested());
   }
-  struct sigaction now {};
-  ::sigaction(SIGTERM, nullptr, &now);
-  CHECK(now.sa_handler == SIG_DFL);
+  ::sigaction(SIGTERM, nullptr, &after);
+  CHECK(after.sa_handler == before.sa_handler);
 }
 
 TEST_CASE("the in-process twin states its capabilities and its model") {
