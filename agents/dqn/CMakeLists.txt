@@ -1,4 +1,4 @@
-# pendulum-dqn: the DQN agent of docs/model.md (library + program). Uses sim, proto, base,
+# pendulum-dqn: the DQN agent of Israilov et al. 2023 (§4) (library + program). Uses sim, proto, base,
 # agents/env, agents/experiment, agents/nn; never lli.
 add_library(pendulum_dqn
   src/config.cpp src/replay_buffer.cpp src/learner.cpp src/checkpoint.cpp src/evaluation.cpp

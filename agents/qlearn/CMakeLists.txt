@@ -1,4 +1,4 @@
-# The tabular Q-learning agent (docs/model.md): library pendulum::qlearn and program pendulum-qlearn.
+# The tabular Q-learning agent (Israilov et al. 2023, §4): library pendulum::qlearn and program pendulum-qlearn.
 add_library(pendulum_qlearn src/grid.cpp src/config.cpp src/agent.cpp src/checkpoint.cpp src/cli.cpp)
 add_library(pendulum::qlearn ALIAS pendulum_qlearn)
 target_include_directories(pendulum_qlearn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

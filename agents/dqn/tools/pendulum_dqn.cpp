@@ -179,7 +179,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"pendulum-dqn: DQN swing-up agent (Israilov et al. 2023; docs/model.md)"};
+  CLI::App app{"pendulum-dqn: DQN swing-up agent (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
   app.require_subcommand(1);
   Common common;
   auto add_common = [&](CLI::App* s) {

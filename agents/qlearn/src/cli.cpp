@@ -345,7 +345,7 @@ int cmd_bench(const BenchArgs& a) {
 }  // namespace
 
 int main_cli(int argc, char** argv) {
-  CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (Israilov et al. 2023; docs/model.md)"};
+  CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
   app.require_subcommand(1);
 
   TrainArgs ta;

@@ -50,7 +50,7 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   {
     ConfigMap q = top.child("qlearning");
     auto& s = c.q;
-    s.limits[0] = c.task.x_max;  // docs/model.md: x digitised over ±x_max
+    s.limits[0] = c.task.x_max;  // the paper (§4): x digitised over ±x_max
     if (q.has("bins") && root["qlearning"]["bins"].IsSequence()) {
       // The paper's spelling: a list in its order (sin theta, cos theta, thetadot, x, xdot).
       const auto v = q.get<std::vector<int>>("bins", {});

@@ -1,5 +1,5 @@
 #pragma once
-// DQN as docs/model.md's agent runs it (Stable-Baselines3 1.2 DQN.learn, the paper's version), top to
+// DQN as the paper's agent runs it (Israilov et al. 2023, §4: Stable-Baselines3 1.2 DQN.learn), top to
 // bottom: act() is ε-greedy, step() stores the transition and does the per-step work (target
 // update, step-unit training), end_episode() the per-episode training. Everything the algorithm
 // remembers is in TrainingState, so a checkpoint is serialize(state) and a resume restore().

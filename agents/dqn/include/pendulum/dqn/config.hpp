@@ -1,6 +1,6 @@
 #pragma once
 // The agent YAML of pendulum-dqn: seed, model, task, env, eval (the layout every agent shares) and
-// the `dqn:` section, whose keys are named as in docs/model.md / Stable-Baselines3 so that the
+// the `dqn:` section, whose keys are named as in the paper (§4) / Stable-Baselines3 so that the
 // paper's hyperparameters can be copied across unchanged.
 #include <yaml-cpp/yaml.h>
 

@@ -1,5 +1,5 @@
 #pragma once
-// `pendulum-dqn train`: the DQN of docs/model.md (algorithm.hpp) in episodes, with the evaluation
+// `pendulum-dqn train`: the DQN of algorithm.hpp in episodes, with the evaluation
 // protocol of docs/evaluation.md, writing a run folder
 // (agents/experiment: config.yaml, plant.yaml, learning.csv, inference.csv, best.pb, last.pb,
 // train.log, summary.json).

@@ -1,5 +1,5 @@
 #pragma once
-// Tabular Q-learning as docs/model.md describes the paper's agent, in one place: Agent::train reads
+// Tabular Q-learning as the paper (Israilov et al. 2023, §4) describes it, in one place: Agent::train reads
 // top to bottom (epsilon per episode, epsilon-greedy behaviour, the Q-learning target, the periodic
 // greedy evaluation of docs/evaluation.md). Its whole state is the table plus Progress, which is
 // what the checkpoint holds. The training step allocates nothing; the table is one flat float32 array.
@@ -89,7 +89,7 @@ struct TrainHooks {
   std::uint64_t stop_after_episodes = 0;     // 0: none; else stop (incomplete) at this episode
 };
 
-// The Q-learning update (docs/model.md) on one entry: Q(s,a) += alpha (target - Q(s,a)).
+// The Q-learning update (the paper, §4) on one entry: Q(s,a) += alpha (target - Q(s,a)).
 inline void q_update(float* q_s, const float* q_next, int a, double reward, bool bootstrap,
                      double alpha, double gamma) {
   const double best_next = std::max({q_next[0], q_next[1], q_next[2]});

@@ -15,7 +15,7 @@
 
 namespace pendulum::qlearn {
 
-// `qlearning:` — names as in docs/model.md.
+// `qlearning:` — names as in the paper (Israilov et al. 2023, §4).
 struct QLearningSettings {
   std::array<int, kDims> bins{10, 10, 10, 10, 10};         // n edges per dimension (n+1 cells)
   std::array<double, kDims> limits{0.36, 1.0, 1.0, 1.0, 12.0};  // x defaults to task.x_max
