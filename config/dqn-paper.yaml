@@ -1,4 +1,4 @@
-# pendulum-dqn with the paper's hyperparameters exactly (paper.md §4: SB3 1.2.0 DQN as the authors
+# pendulum-dqn with the paper's hyperparameters exactly (the paper's §4: SB3 1.2.0 DQN as the authors
 # ran it). Sweeps: --set model.U=2.4, --set seed=3, ...
 seed: 1
 model:

@@ -23,7 +23,7 @@ rig:
   reset:
     max_wait_s: 300
   simulated:
-    model:               # paper.md §1 names, as the twin's
+    model:               # docs/model.md names, as the twin's
       kind: full
     substep_s: 0.001     # physics sub-step: encoder edges are interpolated within it
     switch_position: 0.423

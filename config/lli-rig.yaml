@@ -1,4 +1,4 @@
-# pendulum-lli on the Raspberry Pi rig (paper.md §6), in REAL TIME. Installed as
+# pendulum-lli on the Raspberry Pi rig (the paper's §6), in REAL TIME. Installed as
 # /etc/pendulum/lli-rig.yaml by scripts/systemd/install.sh; run by hand with
 #   pendulum-lli --config config/lli-rig.yaml
 # Every key is optional (these are the defaults unless noted); unknown keys are refused.

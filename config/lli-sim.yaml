@@ -35,7 +35,7 @@ realtime:
   lock_memory: false
 
 twin:
-  model:                  # paper.md §1 names, as the agents' `model:` section
+  model:                  # docs/model.md names, as the agents' `model:` section
     kind: full            # full | basic
     U: 12.0
   action_noise_percent: 0.0

@@ -1,5 +1,5 @@
 # pendulum-qlearn, Fig. 4a/b of the paper: the 10-bin grid on the idealised basic model at 8.47 V
-# (../shared/spec/paper.md §1 last paragraph, §4). Run:
+# (docs/model.md; the paper's §4). Run:
 #   pendulum-qlearn train --config config/qlearning-10bins.yaml --run-dir runs/qlearning-10bins
 seed: 1
 model:

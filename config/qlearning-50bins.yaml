@@ -1,5 +1,5 @@
 # pendulum-qlearn, Fig. 4c/d of the paper: the 50-bin grid (50 edges on sin, cos, thetadot; 10 on
-# x, xdot) on the full friction model (../shared/spec/paper.md §1, §4). The Q-table has
+# x, xdot) on the full friction model (docs/model.md; the paper's §4). The Q-table has
 # 3 x 11 x 11 x 51 x 51 x 51 = 48.2 M float32 entries (184 MB). Run:
 #   pendulum-qlearn train --config config/qlearning-50bins.yaml --run-dir runs/qlearning-50bins
 seed: 1

@@ -1,4 +1,4 @@
-# Fig. 7c: Gaussian noise on the observation (paper.md §2); sigma_theta in rad, shown in mrad.
+# Fig. 7c: Gaussian noise on the observation (docs/task.md); sigma_theta in rad, shown in mrad.
 # The rig's encoder has one count = 2.6 mrad.
 name: measurement_noise
 title: "Fig. 7c: measurement noise sigma_theta (DQN)"

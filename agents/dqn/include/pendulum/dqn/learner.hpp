@@ -1,5 +1,5 @@
 #pragma once
-// The DQN learner of paper.md §4: online and target networks, Adam, and one gradient step on a
+// The DQN learner of the paper (§4): online and target networks, Adam, and one gradient step on a
 // sampled batch (Huber loss on Q(s, a) - (r + γ (1 - done) max_a' Q_target(s', a')), gradient-norm
 // clipping). Buffers are allocated once; update() does not allocate.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The replay buffer of paper.md §4 (SB3's ReplayBuffer without memory optimisation): a ring of
+// The replay buffer of the paper (§4) (SB3's ReplayBuffer without memory optimisation): a ring of
 // (o, a, r, o', done) in structure-of-arrays form, sampled uniformly with replacement.
 #include <cstdint>
 #include <random>

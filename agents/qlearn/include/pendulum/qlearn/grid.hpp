@@ -1,5 +1,5 @@
 #pragma once
-// The state digitisation of paper.md §4: per observation dimension n uniform edges on
+// The state digitisation of the paper (§4): per observation dimension n uniform edges on
 // [-limit, +limit] (numpy.linspace), n+1 cells (numpy.digitize: cell = number of edges <= v, so
 // values beyond the edges fall in the two outer cells), and one flat float32 Q-table index.
 #include <array>
@@ -67,7 +67,7 @@ class Grid {
   std::size_t states_ = 0;
 };
 
-// Epsilon for training episode k (0-based), paper.md §4:
+// Epsilon for training episode k (0-based), the paper (§4):
 // max(epsilon_min, min(1, 1 - log10((k+1)/d))), d = episodes * decay_fraction (the paper: /10).
 inline double epsilon_for_episode(std::uint64_t k, double d, double epsilon_min) {
   const double e = 1.0 - std::log10(double(k + 1) / d);
