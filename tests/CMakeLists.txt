@@ -1,10 +1,9 @@
 # One sub-folder per component; each adds its own Catch2 executables and script tests.
 set(PENDULUM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(PENDULUM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
-foreach(component sim proto lli agents qlearn dqn rig systemd studies sweep reliability)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/CMakeLists.txt)
-    add_subdirectory(${component})
-  endif()
+# Every folder is listed: a missing one is a configure error, never a silently skipped suite.
+foreach(component sim proto lli agents qlearn dqn baseline rig systemd studies sweep reliability)
+  add_subdirectory(${component})
 endforeach()
 
 # Python: PendulumEnv against the C++ task, the tutorial agent, the dashboard in a real browser.
