@@ -1,4 +1,6 @@
-// One 50 ms step of the full and of the basic model. Run: <build>/bin/bench_sim
+// One 50 ms step of the full model (the default switched integrator and, for comparison in the same run, the
+// former Dormand-Prince) and of the basic model.
+// Run: <build>/bin/bench_sim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -9,10 +11,9 @@ namespace sim = pendulum::sim;
 
 // A swing-up-like action pattern so that the cart crosses xdot = 0 (the stiff, expensive case)
 // about as often as in training; the state is recycled to stay on the track.
-template <sim::ModelKind kind>
-static void BM_Step(benchmark::State& bench) {
+static void BM_Step(benchmark::State& bench, sim::ModelKind kind, sim::IntegratorTolerance tol) {
   sim::Parameters p = kind == sim::ModelKind::full ? sim::Parameters{} : sim::basic_model_parameters();
-  const sim::Simulator simulator(p);
+  const sim::Simulator simulator(p, tol);
   sim::State s{};
   long k = 0, evaluations = 0;
   for (auto _ : bench) {
@@ -26,19 +27,30 @@ static void BM_Step(benchmark::State& bench) {
   }
   bench.counters["rhs_per_step"] = benchmark::Counter(double(evaluations) / double(k));
 }
-BENCHMARK(BM_Step<sim::ModelKind::full>)->Name("full_model_step");
-BENCHMARK(BM_Step<sim::ModelKind::basic>)->Name("basic_model_step");
+BENCHMARK_CAPTURE(BM_Step, switched, sim::ModelKind::full, sim::IntegratorTolerance{})
+    ->Name("full_model_step");
+BENCHMARK_CAPTURE(BM_Step, dopri, sim::ModelKind::full, sim::dormand_prince_tolerance())
+    ->Name("full_model_step_dormand_prince");
+BENCHMARK_CAPTURE(BM_Step, basic, sim::ModelKind::basic, sim::IntegratorTolerance{})
+    ->Name("basic_model_step");
 
 // The hard case: cart held by dry friction (a = 0) while the pendulum swings.
-static void BM_StepHeld(benchmark::State& bench) {
-  const sim::Simulator simulator(sim::Parameters{});
+static void BM_StepHeld(benchmark::State& bench, sim::IntegratorTolerance tol) {
+  const sim::Simulator simulator(sim::Parameters{}, tol);
   sim::State s{0, 0, 0.5, 0};
+  long k = 0, evaluations = 0;
   for (auto _ : bench) {
-    s = simulator.step(s, 0.0);
+    sim::StepStats stats;
+    s = simulator.step(s, 0.0, 0.0, &stats);
+    evaluations += stats.rhs_evaluations;
     if (std::fabs(s.theta) < 0.05) s = {0, 0, 0.5, 0};
     benchmark::DoNotOptimize(s);
+    ++k;
   }
+  bench.counters["rhs_per_step"] = benchmark::Counter(double(evaluations) / double(k));
 }
-BENCHMARK(BM_StepHeld)->Name("full_model_step_cart_held");
+BENCHMARK_CAPTURE(BM_StepHeld, switched, sim::IntegratorTolerance{})->Name("full_model_step_cart_held");
+BENCHMARK_CAPTURE(BM_StepHeld, dopri, sim::dormand_prince_tolerance())
+    ->Name("full_model_step_cart_held_dormand_prince");
 
 BENCHMARK_MAIN();

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace pendulum::sim {
 namespace {
@@ -20,7 +21,10 @@ inline double dry_tanh(double u) {
 }
 
 inline double force_of(const Parameters& p, double xdot, double voltage, double force_noise) {
-  double f = p.M_cart * (-xdot * p.inv_tau - p.f_c * dry_tanh(p.dry_sharpness * xdot));
+  // Without dry friction (the basic model) skip the tanh: the same number (up to the sign of a
+  // zero), at a third of the basic model's step cost.
+  const double dry = p.f_c != 0.0 ? p.f_c * dry_tanh(p.dry_sharpness * xdot) : 0.0;
+  double f = p.M_cart * (-xdot * p.inv_tau - dry);
   if (voltage != 0.0) f += p.M_cart * (-p.f_d + p.kU_over_tau * voltage);
   return f + force_noise * std::fabs(f);
 }
@@ -41,9 +45,78 @@ struct HeldRhs {
     const double xddot = (f + ml * y[3] * y[3] * sn + mg * sn * cs) / (M + m * sn * sn);
     return {y[1], xddot, y[3], -omega2 * sn - xddot * inv_l * cs - k_nu * y[3]};
   }
+
+  // The right-hand side and its Jacobian. Only the xddot and thetaddot rows are not constant
+  // (d x/dt = xdot, d theta/dt = thetadot), so the Jacobian is six numbers: d(xddot, thetaddot) /
+  // d(xdot, theta, thetadot).
+  struct Jacobian {
+    double vv, vt, vo, ov, ot, oo;
+  };
+  Vec operator()(const Vec& y, Jacobian& J) const {
+    const double th = dry_tanh(sharp * y[1]);
+    double f = M * (-y[1] * inv_tau - dry * th + drive);
+    double df = M * (-inv_tau - dry * sharp * (1.0 - th * th));
+    if (noise != 0.0) {
+      df *= 1.0 + std::copysign(noise, f);
+      f += noise * std::fabs(f);
+    }
+    const double sn = std::sin(y[2]), cs = std::cos(y[2]);
+    const double den = M + m * sn * sn;
+    const double xddot = (f + ml * y[3] * y[3] * sn + mg * sn * cs) / den;
+    J.vv = df / den;
+    J.vt = (ml * y[3] * y[3] * cs + mg * (cs * cs - sn * sn) - xddot * 2.0 * m * sn * cs) / den;
+    J.vo = 2.0 * ml * y[3] * sn / den;
+    J.ov = -inv_l * cs * J.vv;
+    J.ot = -omega2 * cs - inv_l * (J.vt * cs - xddot * sn);
+    J.oo = -inv_l * cs * J.vo - k_nu;
+    return {y[1], xddot, y[3], -omega2 * sn - xddot * inv_l * cs - k_nu * y[3]};
+  }
 };
 
+// (I/(h gamma) - J) k = r for the Jacobian's structure: the x and theta rows are eliminated by
+// hand, which leaves a 2x2 system in (k_xdot, k_thetadot), inverted once per sub-step.
+class StageSolver {
+ public:
+  StageSolver(const HeldRhs::Jacobian& J, double g) : g_(g), inv_g_(1.0 / g), vt_(J.vt), ot_(J.ot) {
+    const double a = g - J.vv, b = -(J.vo + J.vt * inv_g_), c = -J.ov, d = g - J.oo - J.ot * inv_g_;
+    const double inv_det = 1.0 / (a * d - b * c);
+    i00_ = d * inv_det;
+    i01_ = -b * inv_det;
+    i10_ = -c * inv_det;
+    i11_ = a * inv_det;
+  }
+  Vec operator()(const Vec& r) const {
+    const double rv = r[1] + vt_ * r[2] * inv_g_, ro = r[3] + ot_ * r[2] * inv_g_;
+    const double kv = i00_ * rv + i01_ * ro, ko = i10_ * rv + i11_ * ro;
+    return {(r[0] + kv) * inv_g_, kv, (r[2] + ko) * inv_g_, ko};
+  }
+
+ private:
+  double g_, inv_g_, vt_, ot_, i00_, i01_, i10_, i11_;
+};
+
+// RODAS4 (Hairer & Wanner, Solving ODEs II, and their rodas.f, METH = 1): six stages, order 4,
+// embedded order 3, L-stable and stiffly accurate. Autonomous form (the voltage is held).
+namespace rodas {
+constexpr double gamma = 0.25;
+constexpr double a21 = 1.544, a31 = 0.9466785280815826, a32 = 0.2557011698983284,
+                 a41 = 3.314825187068521, a42 = 2.896124015972201, a43 = 0.9986419139977817,
+                 a51 = 1.221224509226641, a52 = 6.019134481288629, a53 = 12.53708332932087,
+                 a54 = -0.6878860361058950;
+constexpr double c21 = -5.6688, c31 = -2.430093356833875, c32 = -0.2063599157091915,
+                 c41 = -0.1073529058151375, c42 = -9.594562251023355, c43 = -20.47028614809616,
+                 c51 = 7.496443313967647, c52 = -10.24680431464352, c53 = -33.99990352819905,
+                 c54 = 11.70890893206160, c61 = 8.083246795921522, c62 = -7.981132988064893,
+                 c63 = -31.52159432874371, c64 = 16.31930543123136, c65 = -6.058818238834054;
+}  // namespace rodas
+// The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
+constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt
+constexpr double kBandEdge = 19.5;       // |sharpness * xdot| beyond which dry_tanh is exactly +-1
+constexpr double kBandLanding = 12.0;    // an explicit sub-step stopped at the edge ends here
+constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many tanh widths
+
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
+namespace dopri {
 constexpr double a21 = 1.0 / 5;
 constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
 constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
@@ -55,8 +128,19 @@ constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -218
                  b6 = 11.0 / 84;
 constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
+}  // namespace dopri
 
 }  // namespace
+
+std::string_view to_string(Integrator method) {
+  return method == Integrator::switched ? "switched" : "dormand-prince";
+}
+
+Integrator parse_integrator(std::string_view name) {
+  if (name == "switched") return Integrator::switched;
+  if (name == "dormand-prince") return Integrator::dormand_prince;
+  throw std::invalid_argument("integrator '" + std::string(name) + "': expected switched or dormand-prince");
+}
 
 double cart_force(const Parameters& p, double xdot, double voltage) {
   return force_of(p, xdot, voltage, 0.0);
@@ -71,7 +155,7 @@ StateRate rate(const Parameters& p, const State& s, double force) {
   return {s.xdot, xddot, s.thetadot, thetaddot};
 }
 
-Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_(tol) {
+Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_(tol), length_(p.length()) {
   validate(p_);
   if (!(tol_.abs > 0.0) || !(tol_.rel >= 0.0) || !std::isfinite(tol_.abs + tol_.rel))
     throw std::invalid_argument("integrator tolerance must be positive");
@@ -82,8 +166,9 @@ State Simulator::step(const State& s, double voltage, double force_noise, StepSt
   // overflows, which only a state far outside any physical range can reach: refused as well).
   if (!std::isfinite(s.x + s.xdot + s.theta + s.thetadot + voltage + force_noise))
     throw std::invalid_argument("Simulator::step: state, voltage and noise must be finite");
-  State next = p_.model == ModelKind::full ? step_full(s, voltage, force_noise, stats)
-                                           : step_basic(s, voltage, force_noise);
+  State next = p_.model == ModelKind::basic      ? step_basic(s, voltage, force_noise)
+               : tol_.method == Integrator::switched ? step_switched(s, voltage, force_noise, stats)
+                                                   : step_dormand_prince(s, voltage, force_noise, stats);
   next.theta = wrap_angle(next.theta);
   return next;
 }
@@ -91,12 +176,18 @@ State Simulator::step(const State& s, double voltage, double force_noise, StepSt
 // The idealised model of Fig. 4a/b, exactly as the authors integrated it: one semi-implicit
 // Euler step per dt, both accelerations from the state at the start of the step.
 State Simulator::step_basic(const State& s, double voltage, double force_noise) const {
-  const double dt = p_.dt;
-  const StateRate r = rate(p_, s, force_of(p_, s.xdot, voltage, force_noise));
+  // rate() written out with the pendulum length cached (one division fewer; same expressions, so
+  // the same bits as rate()).
+  const double dt = p_.dt, l = length_;
+  const double force = force_of(p_, s.xdot, voltage, force_noise);
+  const double sn = std::sin(s.theta), cs = std::cos(s.theta);
+  const double xddot = (force + p_.m_pole * l * s.thetadot * s.thetadot * sn + p_.m_pole * p_.g * sn * cs) /
+                       (p_.M_cart + p_.m_pole * sn * sn);
+  const double thetaddot = -p_.omega * p_.omega * sn - (xddot / l) * cs - p_.k_nu * s.thetadot;
   State n = s;
-  n.xdot += dt * r.xddot;
+  n.xdot += dt * xddot;
   n.x += dt * n.xdot;
-  n.thetadot += dt * r.thetaddot;
+  n.thetadot += dt * thetaddot;
   n.theta += dt * n.thetadot;
   return n;
 }
@@ -107,7 +198,9 @@ State Simulator::step_basic(const State& s, double voltage, double force_noise) 
 // takes the whole 50 ms in a few sub-steps elsewhere; fixed-step RK4 must use the worst-case step
 // everywhere and still errs by 3e-5 at 0.25 ms. The tolerances are set so that one 50 ms step
 // matches the authors' LSODA solution to < 1e-7 in every component (tests/sim).
-State Simulator::step_full(const State& s, double voltage, double force_noise, StepStats* stats) const {
+State Simulator::step_dormand_prince(const State& s, double voltage, double force_noise,
+                                     StepStats* stats) const {
+  using namespace dopri;
   Vec y{s.x, s.xdot, s.theta, s.thetadot};
   const double T = p_.dt;
   const HeldRhs rhs(p_, voltage, force_noise);
@@ -176,6 +269,145 @@ State Simulator::step_full(const State& s, double voltage, double force_noise, S
   return {y[0], y[1], y[2], y[3]};
 }
 
+// Why this integrator: the system is stiff only through one scalar term, the dry friction
+// tanh(1000 xdot), and only inside its band |1000 xdot| < 19.5; outside, tanh is exactly +-1 in
+// double precision and the right-hand side is smooth and non-stiff (|J| ~ 20 1/s). So:
+//  - outside the band: explicit Dormand-Prince 5(4), FSAL, error-controlled: large sub-steps;
+//  - inside the band: RODAS4, linearly implicit with the exact Jacobian, L-stable: the sub-step
+//    follows accuracy, not the friction's stiffness (the cart held by friction costs a few
+//    sub-steps, not one per 2 ms);
+//  - the band edge is an event: an explicit sub-step that would carry xdot across the band (the
+//    former integrator's failure: its error estimate did not see the switch it stepped over) is
+//    retried so that it ends just inside the band, where RODAS4 takes over.
+State Simulator::step_switched(const State& s, double voltage, double force_noise, StepStats* stats) const {
+  Vec y{s.x, s.xdot, s.theta, s.thetadot};
+  const double T = p_.dt;
+  const HeldRhs rhs(p_, voltage, force_noise);
+  // Outside |xdot| < edge the friction term is exactly constant; without friction, no band at all.
+  const bool has_band = p_.f_c > 0.0 && p_.dry_sharpness > 0.0;
+  const double edge = has_band ? kBandEdge / p_.dry_sharpness : 0.0;
+  const double landing = has_band ? kBandLanding / p_.dry_sharpness : 0.0;
+  const auto in_band = [&](double v) { return has_band && std::fabs(v) < edge; };
+  HeldRhs::Jacobian J{};
+  bool band = in_band(y[1]);
+  Vec f0 = band ? rhs(y, J) : rhs(y);
+  int evaluations = 1, accepted = 0, rejected = 0;
+  double h = T * kFirstFraction;
+  double t = 0.0;
+  bool rejected_last = false, band_previous = band;
+  constexpr int kMaxSubsteps = 100000;
+
+  while (t < T) {
+    if (band && !band_previous && f0[1] != 0.0)  // entering the band: a few tanh widths
+      h = std::min(h, kBandEntrySteps / (p_.dry_sharpness * std::fabs(f0[1])));
+    band_previous = band;
+    const bool last = t + 1.01 * h >= T;
+    if (last) h = T - t;
+    Vec yn, fn;
+    double err = 0.0, exponent;
+    bool crossed = false;
+    if (band) {
+      using namespace rodas;
+      exponent = 0.25;
+      const StageSolver solve(J, 1.0 / (h * gamma));
+      const double ih = 1.0 / h;
+      Vec u, r, f;
+      const Vec k1 = solve(f0);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a21 * k1[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c21 * k1[i]);
+      const Vec k2 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a31 * k1[i] + a32 * k2[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c31 * k1[i] + c32 * k2[i]);
+      const Vec k3 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a41 * k1[i] + a42 * k2[i] + a43 * k3[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c41 * k1[i] + c42 * k2[i] + c43 * k3[i]);
+      const Vec k4 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c51 * k1[i] + c52 * k2[i] + c53 * k3[i] + c54 * k4[i]);
+      const Vec k5 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] += k5[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c61 * k1[i] + c62 * k2[i] + c63 * k3[i] + c64 * k4[i] + c65 * k5[i]);
+      const Vec k6 = solve(r);  // the last stage's correction is the error estimate
+      evaluations += 5;
+      for (int i = 0; i < 4; ++i) {
+        yn[i] = u[i] + k6[i];
+        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+        err = std::max(err, std::fabs(k6[i]) / scale);
+      }
+    } else {
+      using namespace dopri;
+      exponent = 0.2;
+      const Vec& k1 = f0;
+      Vec y2, y3, y4, y5, y6;
+      for (int i = 0; i < 4; ++i) y2[i] = y[i] + h * a21 * k1[i];
+      const Vec k2 = rhs(y2);
+      for (int i = 0; i < 4; ++i) y3[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
+      const Vec k3 = rhs(y3);
+      for (int i = 0; i < 4; ++i) y4[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
+      const Vec k4 = rhs(y4);
+      for (int i = 0; i < 4; ++i)
+        y5[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
+      const Vec k5 = rhs(y5);
+      for (int i = 0; i < 4; ++i)
+        y6[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
+      const Vec k6 = rhs(y6);
+      for (int i = 0; i < 4; ++i)
+        yn[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
+      fn = rhs(yn);
+      evaluations += 6;
+      for (int i = 0; i < 4; ++i) {
+        const double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * fn[i]);
+        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+        err = std::max(err, std::fabs(e) / scale);
+      }
+      // The event: xdot reached the other side of the band (at a stage or at the end).
+      if (has_band) {
+        const double v = y[1];
+        for (double w : {y2[1], y3[1], y4[1], y5[1], y6[1], yn[1]}) crossed = crossed || (w * v <= 0.0);
+      }
+    }
+
+    const bool give_up = accepted + rejected >= kMaxSubsteps;  // never hang a control loop
+    if ((err <= 1.0 && !crossed) || give_up) {
+      y = yn;
+      t = last ? T : t + h;
+      ++accepted;
+      if (give_up || t >= T) break;
+      const bool was_band = band;
+      band = in_band(y[1]);
+      if (band || was_band) {
+        f0 = band ? rhs(y, J) : rhs(y);
+        ++evaluations;
+      } else {
+        f0 = fn;  // FSAL
+      }
+      const double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2, 5.0) : 0.2;
+      h *= rejected_last ? std::min(1.0, grow) : grow;
+      rejected_last = false;
+    } else {
+      ++rejected;
+      rejected_last = true;
+      if (crossed && err <= 1.0) {
+        // Land just inside the band, at |xdot| = landing, from the acceleration at the start.
+        const double a = std::fabs(f0[1]);
+        const double to_landing = (std::fabs(y[1]) - landing) / std::max(a, 1e-300);
+        h = std::clamp(to_landing, 0.05 * h, 0.5 * h);
+      } else {
+        h *= std::isfinite(err) ? std::max(0.2, 0.9 * std::pow(err, -exponent)) : 0.1;
+      }
+    }
+  }
+  if (stats) *stats = {evaluations, accepted, rejected};
+  return {y[0], y[1], y[2], y[3]};
+}
+
 double energy(const Parameters& p, const State& s) {
   const double l = p.length();
   const double c = std::cos(s.theta);
@@ -189,7 +421,10 @@ double energy(const Parameters& p, const State& s) {
 double wrap_angle(double theta) {
   constexpr double kPi = 3.14159265358979323846, kTwoPi = 2.0 * kPi;
   if (theta > -kPi && theta <= kPi) return theta;
-  return theta - kTwoPi * std::ceil((theta - kPi) / kTwoPi);
+  // IEEE remainder is exact (no rounding at all), so no precision is lost however large theta is;
+  // theta - 2 pi ceil(...) lost everything beyond 2^53 (1e300 gave -9.2e281).
+  const double r = std::remainder(theta, kTwoPi);  // in [-pi, pi]
+  return r <= -kPi ? r + kTwoPi : r;
 }
 
 }  // namespace pendulum::sim

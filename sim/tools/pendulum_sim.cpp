@@ -65,9 +65,9 @@ struct Output {
 
 int rollout(const std::string& model, const std::vector<std::string>& sets, const std::string& start,
             int steps, const std::string& policy, const std::string& actions_text, std::uint64_t seed,
-            const std::string& out_path) {
+            const std::string& out_path, const sim::IntegratorTolerance& tol) {
   const sim::Parameters p = make_parameters(model, sets);
-  const sim::Simulator simulator(p);
+  const sim::Simulator simulator(p, tol);
   const auto s0 = split_numbers(start, "--start");
   if (s0.size() != 4) throw std::invalid_argument("--start: expected x,xdot,theta,thetadot");
   std::vector<double> given;
@@ -115,11 +115,12 @@ int rollout(const std::string& model, const std::vector<std::string>& sets, cons
   return 0;
 }
 
-int replay(const std::string& path, bool one_step, const std::string& out_path, double tolerance) {
+int replay(const std::string& path, bool one_step, const std::string& out_path, double tolerance,
+           const sim::IntegratorTolerance& tol) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
   const sim::Trajectory ref = sim::read_trajectory_csv(in, path);
-  const sim::Simulator simulator(ref.parameters);
+  const sim::Simulator simulator(ref.parameters, tol);
   sim::Trajectory ours{ref.parameters, {ref.actions[0]}, {ref.states[0]}};
   std::array<double, 4> max_err{};
   for (size_t k = 1; k < ref.states.size(); ++k) {
@@ -176,10 +177,19 @@ int main(int argc, char** argv) {
   rep->add_option("-o,--out", rep_out, "output CSV (default: standard output)");
   rep->add_option("--tolerance", tolerance, "exit 1 if any component's error exceeds this");
 
+  std::string integrator = "switched";
+  for (auto* sub : {roll, rep})
+    sub->add_option("--integrator", integrator,
+                    "full model: switched (default) | dormand-prince (the former integrator, for comparison)")
+        ->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*roll) return rollout(model, sets, start, steps, policy, actions, seed, out);
-    return replay(ref_path, one_step, rep_out, tolerance);
+    const sim::Integrator method = sim::parse_integrator(integrator);
+    const sim::IntegratorTolerance tol =
+        method == sim::Integrator::switched ? sim::IntegratorTolerance{} : sim::dormand_prince_tolerance();
+    if (*roll) return rollout(model, sets, start, steps, policy, actions, seed, out, tol);
+    return replay(ref_path, one_step, rep_out, tolerance, tol);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pendulum-sim: %s\n", e.what());
     return 2;

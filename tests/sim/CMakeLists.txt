@@ -1,4 +1,4 @@
-add_executable(test_sim test_model.cpp test_task.cpp)
+add_executable(test_sim test_model.cpp test_task.cpp test_stress.cpp)
 target_link_libraries(test_sim PRIVATE pendulum::sim pendulum::sim_io Catch2::Catch2WithMain)
 target_compile_definitions(test_sim PRIVATE PENDULUM_TEST_DATA="${PENDULUM_TEST_DATA}")
 catch_discover_tests(test_sim TEST_PREFIX "sim: ")

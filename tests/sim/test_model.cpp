@@ -162,6 +162,19 @@ TEST_CASE("theta is wrapped into -pi exclusive to pi inclusive") {
   CHECK(sim::wrap_angle(0.25) == 0.25);
 }
 
+TEST_CASE("wrapping is exact for any finite angle, however large") {
+  for (double theta : {1e300, -1e300, 1e17, -3.5e15, 123456789.25, 7.0e22}) {
+    const double w = sim::wrap_angle(theta);
+    INFO(theta << " -> " << w);
+    CHECK(w > -M_PI);
+    CHECK(w <= M_PI);
+    // The exact remainder modulo the double 2 pi: fmod is exact too, and differs by a whole period.
+    const double f = std::fmod(theta, 2 * M_PI);
+    CHECK((w == f || w == f - 2 * M_PI || w == f + 2 * M_PI));
+  }
+  CHECK(sim::wrap_angle(1e300) == sim::wrap_angle(1e300 + 0.0));
+}
+
 TEST_CASE("every invalid parameter is refused with an error naming it") {
   for (const auto& name : sim::parameter_names()) {
     sim::Parameters p;

@@ -31,7 +31,9 @@ TEST_CASE("termination: track limit with its penalty, thetadot limit, time limit
   CHECK_FALSE(out.truncated);
   CHECK(out.reward == Approx(1.0 - 0.36 * 0.36 / 0.4 - 400.0));
   out = sim::evaluate(c, sim::State{0.0, 0, 0, 50.0}, 10);
-  CHECK_FALSE(out.terminated);  // no thetadot limit by default (as the DQN simulations)
+  CHECK_FALSE(out.terminated);  // the default limit is the DQN simulations' effective 100 rad/s
+  CHECK(sim::evaluate(c, sim::State{0.0, 0, 0, -100.5}, 10).terminated);
+  CHECK_FALSE(sim::evaluate(c, sim::State{0.0, 0, 0, 99.5}, 10).terminated);
   c.thetadot_limit = 14.0;
   CHECK(sim::evaluate(c, sim::State{0.0, 0, 0, -14.5}, 10).terminated);
   CHECK(sim::evaluate(c, sim::State{0.0, 0, 0, 0}, 799).truncated == false);

@@ -27,7 +27,9 @@ struct TaskConfig {
   double x_max = 0.36;                        // m, track limit (the code's value)
   double x0 = 0.6324555320336759;             // m, reward position scale sqrt(2/5)
   double out_of_track_penalty = -400.0;       // added to the step reward when |x| > x_max
-  double thetadot_limit = std::numeric_limits<double>::infinity();  // rad/s; off by default
+  // rad/s. The authors' simulations effectively used 100 (their text says 14, their rig used 13):
+  // the default, as in the code that made the paper's figures. `off` in YAML disables it.
+  double thetadot_limit = 100.0;
   ResetMode reset_mode = ResetMode::experimental;
   State start_state{};                        // for ResetMode::explicit_state
   double measurement_noise_sigma_theta = 0.0; // rad; paper.md §2 scaling for the other components
