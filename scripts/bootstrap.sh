@@ -3,6 +3,11 @@
 # and builds into ${PENDULUM_BUILD_DIR:-build}. Sourced by scripts/demo.sh and scripts/test.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# PENDULUM_ARCH=arm64: the Raspberry Pi's architecture, cross-built and tested under qemu.
+if [ -n "${PENDULUM_ARCH:-}" ] && [ "$PENDULUM_ARCH" != "$(dpkg --print-architecture)" ]; then
+  [ -x "$root/scripts/cross/$PENDULUM_ARCH.sh" ] || { echo "no cross build for '$PENDULUM_ARCH' (scripts/cross/)" >&2; exit 2; }
+  "$root/scripts/cross/$PENDULUM_ARCH.sh" build; return 0 2>/dev/null || exit 0
+fi
 
 packages=(
   build-essential cmake pkg-config

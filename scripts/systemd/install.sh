@@ -43,11 +43,7 @@ fi
 
 # Raspberry Pi OS already ships rules like these; they are harmless duplicates there.
 install -d "$root/etc/udev/rules.d"
-cat > "$root/etc/udev/rules.d/60-pendulum-gpio.rules" <<'RULES'
-# pendulum-lli: group gpio may use the GPIO character devices and the hardware PWM.
-SUBSYSTEM=="gpio", KERNEL=="gpiochip*", GROUP="gpio", MODE="0660"
-SUBSYSTEM=="pwm*", PROGRAM="/bin/sh -c 'chgrp -R gpio /sys%p && chmod -R g=u /sys%p'"
-RULES
+install -m 0644 "$here/60-pendulum-gpio.rules" "$root/etc/udev/rules.d/60-pendulum-gpio.rules"
 
 install -d "$root/etc/pendulum"
 if [ -f "$root/etc/pendulum/lli-rig.yaml" ]; then
