@@ -24,14 +24,17 @@ install(FILES ${CMAKE_CURRENT_LIST_DIR}/../scripts/systemd/pendulum-lli.service.
         DESTINATION ${CMAKE_INSTALL_DATADIR}/pendulum/scripts/systemd)
 install(FILES ${CMAKE_CURRENT_LIST_DIR}/debian/copyright
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${CMAKE_CURRENT_LIST_DIR}/debian/lintian-overrides
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/lintian/overrides RENAME pendulum)
 
 set(CPACK_PACKAGE_NAME pendulum)
 set(CPACK_PACKAGE_VENDOR "pendulum project")
 set(CPACK_PACKAGE_CONTACT "pendulum maintainers <maintainers@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
-set(CPACK_PACKAGE_DESCRIPTION "pendulum-lli, the cart-pendulum rig's low-level interface daemon
-(libgpiod, hardware PWM, ZeroMQ + protobuf) with its systemd unit and udev rules, and the
-reinforcement-learning agents (tabular Q-learning, DQN) that train against it or its twin.")
+set(CPACK_PACKAGE_DESCRIPTION "pendulum-lli, the cart-pendulum rig's daemon (libgpiod,
+hardware PWM, ZeroMQ + protobuf) with its systemd unit and udev rules,
+and the reinforcement-learning agents (Q-learning, DQN) that train
+against it or its simulated twin.")
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGING_INSTALL_PREFIX ${CMAKE_INSTALL_PREFIX})
 set(CPACK_GENERATOR DEB)

@@ -90,7 +90,7 @@ case "$kind" in
   *"ARM aarch64"*) ;;
   *) say "pendulum-lli is not an aarch64 program"; exit 1 ;;
 esac
-if ! "$build/bin/pendulum-lli" --version >/dev/null 2>&1; then
+if ! "$build/bin/pendulum-lli" --help >/dev/null 2>&1; then
   say "cannot run arm64 programs directly: binfmt_misc with qemu-aarch64 is needed (update-binfmts"
   say "--enable qemu-aarch64 as root; in a container, on its host) so that tests can exec them"
   exit 1

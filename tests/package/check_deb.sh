@@ -21,7 +21,7 @@ field() { dpkg-deb -f "$deb" "$1"; }
 [ "$(field Architecture)" = "$arch" ] || fail "Architecture is $(field Architecture), not $arch"
 depends="$(field Depends)"
 names="$(sed 's/([^)]*)//g; s/,/\n/g' <<<"$depends" | tr -d ' ')"
-for lib in adduser libc6 libstdc++6 libzmq5 libprotobuf32 libyaml-cpp0.7 libgpiod2 libsystemd0 libfmt9 libspdlog1.10; do
+for lib in adduser libc6 libstdc++6 libzmq5 libprotobuf32 libyaml-cpp0.7 libgpiod2 libsystemd0 libfmt9 libspdlog1.10-fmt9; do
   grep -qxF "$lib" <<<"$names" || fail "Depends lacks $lib: $depends"
 done
 # Nothing of the build machine: no -dev packages, no cross or host-only libraries.
@@ -31,7 +31,7 @@ echo "== dpkg-deb -c"
 dpkg-deb -c "$deb" | tee "$work/contents.txt"
 awk '{print $6}' "$work/contents.txt" | sed 's|^\./||; s|/$||' | grep -v '^$' > "$work/paths.txt"
 # Only the package's own paths: /usr/{bin,lib/...,share/...} and /etc/pendulum.
-bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
+bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|usr/share/lintian(/overrides(/pendulum)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
 [ -z "$bad" ] || fail "paths outside the package's own: $bad"
 for f in usr/bin/pendulum-lli usr/bin/pendulum-lli-safe-pins usr/lib/systemd/system/pendulum-lli.service \
          usr/lib/udev/rules.d/60-pendulum-gpio.rules etc/pendulum/lli-rig.yaml usr/share/doc/pendulum/copyright; do
@@ -63,7 +63,7 @@ esac
 echo "== lintian"
 if command -v lintian >/dev/null; then
   # Offline; errors fail the test, warnings are shown.
-  lintian --no-tag-display-limit --fail-on error "$deb" || fail "lintian errors"
+  lintian --tag-display-limit 0 --fail-on error "$deb" || fail "lintian errors"
   echo "lintian: no errors"
 else
   echo "lintian not installed: not run"
@@ -88,19 +88,27 @@ grep -E '^(Setting up|The following NEW|  )' "$work/apt.log" || true
 in_root dpkg-query -W -f='${Package} ${Version} ${Architecture} ${Status}\n' pendulum | tee "$work/status.txt"
 grep -q 'install ok installed' "$work/status.txt" || fail "not installed"
 in_root getent passwd pendulum || fail "no pendulum user"
-in_root id -nG pendulum | tee /dev/stderr | grep -qw gpio || fail "pendulum is not in group gpio"
+in_root id -nG pendulum | tee -a /dev/stderr | grep -qw gpio || fail "pendulum is not in group gpio"
 # The programs run with only the package's declared dependencies installed.
-in_root /usr/bin/pendulum-lli --version || fail "pendulum-lli does not run in the $arch root"
+in_root /usr/bin/pendulum-lli --help | head -n 1 | grep '^pendulum-lli: ' || fail "pendulum-lli does not run in the $arch root"
+# The daemon itself, on its twin (the package's sim configuration), until it reports its endpoints.
+in_root /usr/bin/pendulum-lli --config /usr/share/pendulum/config/lli-sim.yaml \
+  --control ipc:///tmp/lli-control --telemetry ipc:///tmp/lli-telemetry --ready-file /tmp/lli-ready &
+daemon=$!
+for _ in $(seq 600); do [ -s "$root/tmp/lli-ready" ] && break; sleep 0.1; done
+kill "$daemon" 2>/dev/null || true; wait "$daemon" 2>/dev/null || true
+[ -s "$root/tmp/lli-ready" ] || fail "the installed daemon did not become ready"
+cat "$root/tmp/lli-ready"
 in_root /usr/bin/pendulum-lli-safe-pins --config /etc/pendulum/lli-rig.yaml --print || fail "safe-pins"
-in_root dpkg-query -W -f='${Conffiles}\n' pendulum | tee /dev/stderr | grep -q '/etc/pendulum/lli-rig.yaml' \
+in_root dpkg-query -W -f='${Conffiles}\n' pendulum | tee -a /dev/stderr | grep -q '/etc/pendulum/lli-rig.yaml' \
   || fail "lli-rig.yaml not a registered conffile"
 # What changed in the root: files of the packages apt installed (ours and its dependencies), dpkg's
-# and apt's state, the user database; anything else was written by a maintainer script outside
+# and apt's state, runtime files (/run), the user database; anything else was written by a maintainer script outside
 # the package's paths. (Merged /usr: dpkg may list /lib/... for what lives in /usr/lib/...)
 canon() { sed -E 's|^/||; s#^(lib|lib64|bin|sbin)/#usr/\1/#'; }
 cat "$root"/var/lib/dpkg/info/*.list | canon | sort -u > "$work/owned.txt"
 (cd "$root" && find . -xdev -cnewer "$work/stamp" ! -type d | sed 's|^\./||' |
-  grep -Ev '^(var/lib/(dpkg|apt)/|var/cache/(apt|debconf|ldconfig)/|var/log/|tmp/|etc/(passwd|group|shadow|gshadow|subuid|subgid)-?$|etc/\.pwd\.lock$|etc/ld\.so\.cache$)' |
+  grep -Ev '^(var/lib/(dpkg|apt)/|run/|var/cache/(apt|debconf|ldconfig)/|var/log/|tmp/|etc/(passwd|group|shadow|gshadow|subuid|subgid)-?$|etc/\.pwd\.lock$|etc/ld\.so\.cache$)' |
   sort) > "$work/changed.txt"
 extra="$(comm -23 "$work/changed.txt" "$work/owned.txt")"
 echo "changed in the root: $(wc -l <"$work/changed.txt") files, all of installed packages"
