@@ -67,7 +67,11 @@ first_error() {  # the first compiler/linker/cmake error of a log, with a little
 
 if [ ! -f "$build/CMakeCache.txt" ]; then
   say "configuring $build (cmake, Release)"
-  if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release ${PENDULUM_CMAKE_ARGS:-} >"$build/configure.log" 2>&1; then
+  launcher=()  # ccache, where installed, makes a rebuild in a fresh clone or folder cheap
+  if command -v ccache >/dev/null && [ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ]; then
+    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  fi
+  if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" ${PENDULUM_CMAKE_ARGS:-} >"$build/configure.log" 2>&1; then
     say "configuration failed:"; first_error "$build/configure.log"; rm -f "$build/CMakeCache.txt"; exit 1
   fi
 fi

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Learning curves of pendulum-qlearn runs, as the paper's Fig. 4a/c: the moving average over 300
 training episodes of the normalised return against cumulative training steps (log x-axis), and
-the greedy evaluation score (paper.md §3) as dots.
+the greedy evaluation score (docs/evaluation.md) as dots.
 
     /usr/bin/python3 scripts/plot_qlearning.py RUN_DIR [RUN_DIR ...] [--label NAME ...] --out curve.png
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Soak test (issue 8; not in CI): pendulum-lli in real time with the twin, one training agent
+"""Soak test (not in CI): pendulum-lli in real time with the twin, one training agent
 (pendulum-qlearn over tcp, or this script's steady stepper) and two telemetry observers, for
 --minutes. Reports the daemon's memory growth (VmRSS), overruns, watchdog events and the
 telemetry messages the observers lost. Run it through scripts/soak.sh.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The DQN gradient step of Stable-Baselines3 1.2 (paper.md §4) in plain PyTorch, timed the way
+"""The DQN gradient step of Stable-Baselines3 1.2 (docs/paper-agents.md) in plain PyTorch, timed the way
 `pendulum-dqn bench` times its own: one JSON line of median gradient steps per second.
 
 Same update: MLP 5-256-256-3 (ReLU), target network forward on s' (no grad), max over actions,

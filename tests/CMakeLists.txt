@@ -8,3 +8,8 @@ endforeach()
 
 # Python: PendulumEnv against the C++ task, the tutorial agent, the dashboard in a real browser.
 add_subdirectory(python)
+
+# One name scheme, and no test case that silently never runs.
+add_test(NAME "tests: every test case is registered and named 'component: behaviour'"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_test_names.py
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})

@@ -5,7 +5,7 @@ import math
 
 from matplotlib.patches import Rectangle
 
-LENGTH = 9.806 / 4.881653071189049 ** 2  # m, l = g / omega^2 (paper.md §1)
+LENGTH = 9.806 / 4.881653071189049 ** 2  # m, l = g / omega^2 (docs/model.md)
 X_MAX = 0.36                              # m, the track limit of the simulated task
 
 

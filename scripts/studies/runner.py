@@ -55,7 +55,7 @@ class LocalRunner:
         with open(self.root / job.log, "ab" if argv == list(job.resume_argv or ()) else "wb") as log:
             if self.nice:
                 argv = ["nice", "-n", str(self.nice)] + argv
-            # A session of its own: a Ctrl-C reaches only the runner, which then stops the jobs
+            # Started with setsid: a Ctrl-C reaches only the runner, which then stops the jobs
             # with SIGTERM (so an agent can close its environment and leave the motor at 0 V).
             p = subprocess.Popen(argv, cwd=self.root, stdout=log, stderr=subprocess.STDOUT,
                                  stdin=subprocess.DEVNULL, start_new_session=True)

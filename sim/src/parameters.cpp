@@ -12,7 +12,7 @@ struct Field {
   double Parameters::*member;
 };
 
-// Header order of the reference files (../shared/reference/sim/*.csv).
+// Header order of the reference files (tests/data/reference/sim/*.csv).
 constexpr Field kFields[] = {
     {"dt", &Parameters::dt},           {"M_cart", &Parameters::M_cart},
     {"m_pole", &Parameters::m_pole},   {"g", &Parameters::g},

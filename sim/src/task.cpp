@@ -82,7 +82,7 @@ State TaskRandom::initial_state(const TaskConfig& c) {
   return State{};
 }
 
-// paper.md §2: noise on the observation only (the reward used the exact state), scaled from the
+// docs/task.md: noise on the observation only (the reward used the exact state), scaled from the
 // encoder's angular resolution sigma_theta: velocities as one count per dt, the cart's counts
 // 6e-3 m/rad.
 Observation TaskRandom::observe(const TaskConfig& c, const State& s, double dt) {

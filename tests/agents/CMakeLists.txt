@@ -3,7 +3,7 @@
 add_executable(test_agents test_experiment.cpp)
 target_link_libraries(test_agents PRIVATE pendulum::experiment pendulum::env Catch2::Catch2WithMain)
 target_compile_definitions(test_agents PRIVATE AGENTS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-catch_discover_tests(test_agents TEST_PREFIX "agents: ")
+catch_discover_tests(test_agents)
 
 # Fixed-seed Q-learning runs give the learning.csv and inference.csv stored in tests/data/agents
 # (made before the agents were moved onto agents/experiment; tests/data/agents/README.md).

@@ -11,7 +11,7 @@
 #include "pendulum/env/make_environment.hpp"
 #include "pendulum/experiment/protocol.hpp"
 #include "pendulum/experiment/run_folder.hpp"
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 
 using namespace pendulum;
 namespace fs = std::filesystem;
@@ -36,7 +36,7 @@ base::ConfigSection section(const std::string& yaml) { return base::ConfigSectio
 
 }  // namespace
 
-TEST_CASE("the protocol's start angles are numpy.linspace, endpoints exact") {
+TEST_CASE("agents: the protocol's start angles are numpy.linspace, endpoints exact") {
   experiment::EvalProtocol p;
   const auto t = p.theta0_rad();
   REQUIRE(t.size() == 10);
@@ -51,7 +51,7 @@ TEST_CASE("the protocol's start angles are numpy.linspace, endpoints exact") {
   CHECK(p.theta0(0) == 0.5);
 }
 
-TEST_CASE("evaluation points: multiples of every_steps and 10^(k/per_decade)") {
+TEST_CASE("agents: evaluation points: multiples of every_steps and 10^(k/per_decade)") {
   experiment::EvalProtocol p;
   p.every_steps = 1000;
   CHECK(p.next_after(0) == 1000);
@@ -64,7 +64,7 @@ TEST_CASE("evaluation points: multiples of every_steps and 10^(k/per_decade)") {
   CHECK(p.next_after(99) == 100);
 }
 
-TEST_CASE("eval: is read strictly, naming file and key") {
+TEST_CASE("agents: eval: is read strictly, naming file and key") {
   CHECK_THROWS_WITH(experiment::read_eval_protocol(section("{theta0_deg: [10]}")),
                     Catch::Contains("f.yaml") && Catch::Contains("theta0_deg"));
   CHECK_THROWS_WITH(experiment::read_eval_protocol(section("{episodes: 0}")), Catch::Contains("episodes"));
@@ -76,7 +76,7 @@ TEST_CASE("eval: is read strictly, naming file and key") {
   CHECK(p.target_score == 0.5);
 }
 
-TEST_CASE("evaluate runs the protocol with a policy and reports the trajectory") {
+TEST_CASE("agents: evaluate runs the protocol with a policy and reports the trajectory") {
   env::EnvironmentSpec spec;
   auto e = env::make_environment(spec);
   experiment::EvalProtocol p;
@@ -100,7 +100,7 @@ TEST_CASE("evaluate runs the protocol with a policy and reports the trajectory")
   CHECK(experiment::evaluate(*e, p, 800, [](const sim::Observation&) { return 1; }, hooks).interrupted);
 }
 
-TEST_CASE("the run folder: start refuses a run, resume cuts the CSVs back") {
+TEST_CASE("agents: the run folder: start refuses a run, resume cuts the CSVs back") {
   const fs::path d = fresh_dir("run");
   {
     auto run = experiment::RunFolder::start(d, "state.bin");
@@ -132,7 +132,7 @@ TEST_CASE("the run folder: start refuses a run, resume cuts the CSVs back") {
   CHECK(fs::exists(other / "state.bin"));
 }
 
-TEST_CASE("summary.json is typed JSON") {
+TEST_CASE("agents: summary.json is typed JSON") {
   experiment::Json j;
   j.set("a", 1.5).set("n", std::int64_t(-3)).set("u", std::uint64_t(7)).set("s", std::string("tcp://x\"y"))
       .set("b", true).set("nan", std::nan("")).set("none", nullptr).set("v", std::vector<double>{1, 0.25});
@@ -142,7 +142,7 @@ TEST_CASE("summary.json is typed JSON") {
   CHECK(j.text().rfind("{\"a\": 2,", 0) == 0);
 }
 
-TEST_CASE("SIGINT and SIGTERM set the stop flag, and the old handlers come back") {
+TEST_CASE("agents: SIGINT and SIGTERM set the stop flag, and the old handlers come back") {
   struct sigaction before {}, inside {}, after {};
   ::sigaction(SIGTERM, nullptr, &before);  // the test runner's own handler, or the default
   {
@@ -157,7 +157,7 @@ TEST_CASE("SIGINT and SIGTERM set the stop flag, and the old handlers come back"
   CHECK(after.sa_handler == before.sa_handler);
 }
 
-TEST_CASE("the in-process twin states its capabilities and its model") {
+TEST_CASE("agents: the in-process twin states its capabilities and its model") {
   env::EnvironmentSpec spec;
   spec.parameters.U = 7.5;
   auto e = env::make_environment(spec);
@@ -173,14 +173,14 @@ TEST_CASE("the in-process twin states its capabilities and its model") {
   CHECK_THROWS_WITH(env::make_environment(spec), Catch::Contains("udp://x"));
 }
 
-TEST_CASE("env: refuses a bad endpoint naming file and key") {
+TEST_CASE("agents: env: refuses a bad endpoint naming file and key") {
   env::EnvironmentSpec spec;
   CHECK_THROWS_WITH(env::read_environment(section("{endpoint: 'http://x'}"), spec),
                     Catch::Contains("f.yaml") && Catch::Contains("'endpoint'"));
   CHECK_THROWS_WITH(env::read_environment(section("{timeout: 5}"), spec), Catch::Contains("timeout"));
 }
 
-TEST_CASE("base config: errors name the file and the dotted key, overrides need known keys") {
+TEST_CASE("agents: base config: errors name the file and the dotted key, overrides need known keys") {
   const fs::path d = fresh_dir("config");
   std::ofstream(d / "a.yaml") << "model: {U: 3}\n";
   auto root = base::load_config(d / "a.yaml", {"model.dt=0.02"});

@@ -5,4 +5,4 @@ target_compile_definitions(test_baseline PRIVATE PENDULUM_SOURCE_ROOT="${PENDULU
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")  # Eigen's eigenvalue code under -march=native, see agents/baseline
   target_compile_options(test_baseline PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
 endif()
-catch_discover_tests(test_baseline TEST_PREFIX "baseline: ")
+catch_discover_tests(test_baseline)

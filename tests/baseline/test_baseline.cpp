@@ -28,7 +28,7 @@ std::unique_ptr<env::Environment> twin(const sim::Parameters& p) {
 
 }  // namespace
 
-TEST_CASE("the upright linearisation matches the analytic Jacobian", "[baseline]") {
+TEST_CASE("baseline: the upright linearisation matches the analytic Jacobian", "[baseline]") {
   const sim::Parameters p;
   const auto lin = baseline::linearise_upright(p);
   const double l = p.length();
@@ -49,7 +49,7 @@ TEST_CASE("the upright linearisation matches the analytic Jacobian", "[baseline]
   CHECK(ev.real().maxCoeff() > 1.0);
 }
 
-TEST_CASE("the discrete LQR solves the Riccati equation and stabilises the linear model", "[baseline]") {
+TEST_CASE("baseline: the discrete LQR solves the Riccati equation and stabilises the linear model", "[baseline]") {
   const sim::Parameters p;
   const auto m = baseline::discretise(baseline::linearise_upright(p), p.dt);
   // The zero-order hold of an unstable pole stays outside the unit circle.
@@ -65,7 +65,7 @@ TEST_CASE("the discrete LQR solves the Riccati equation and stabilises the linea
   CHECK_THROWS(baseline::solve_discrete_lqr(m, baseline::Matrix4::Identity(), 0.0));
 }
 
-TEST_CASE("the baseline balances from theta = pi - 0.1 on the twin", "[baseline]") {
+TEST_CASE("baseline: the baseline balances from theta = pi - 0.1 on the twin", "[baseline]") {
   const sim::Parameters p;  // 12 V, full friction model
   baseline::Controller c(p, tuned());
   auto env = twin(p);
@@ -86,7 +86,7 @@ TEST_CASE("the baseline balances from theta = pi - 0.1 on the twin", "[baseline]
   CHECK(ret / 800 > 0.9);
 }
 
-TEST_CASE("the baseline swings up from rest at 12 V and stays up", "[baseline]") {
+TEST_CASE("baseline: the baseline swings up from rest at 12 V and stays up", "[baseline]") {
   const sim::Parameters p;
   baseline::Controller c(p, tuned());
   auto env = twin(p);
@@ -110,7 +110,7 @@ TEST_CASE("the baseline swings up from rest at 12 V and stays up", "[baseline]")
   CHECK(r.score > 0.7);
 }
 
-TEST_CASE("at 2.4 V the same controller cannot swing up in one episode's time", "[baseline]") {
+TEST_CASE("baseline: at 2.4 V the same controller cannot swing up in one episode's time", "[baseline]") {
   // The paper's threshold: with 2.4 V the cart's speed (0.12 m/s) limits the energy pumped per
   // swing. This guards the scoring path: a failed swing-up must score near 0, not near 1.
   sim::Parameters p;
@@ -122,7 +122,7 @@ TEST_CASE("at 2.4 V the same controller cannot swing up in one episode's time", 
   CHECK(r.score < 0.3);
 }
 
-TEST_CASE("the baseline config is read strictly", "[baseline]") {
+TEST_CASE("baseline: the baseline config is read strictly", "[baseline]") {
   const std::string file = std::string(PENDULUM_SOURCE_ROOT) + "/config/baseline.yaml";
   CHECK_THROWS_WITH(baseline::read_run_config(file, {"baseline.swing_gian=3"}),
                     Catch::Contains("baseline.swing_gian"));

@@ -1,7 +1,7 @@
 # Tests of agents/nn and agents/dqn (the NN tests live here too: tests/nn is not discovered).
 add_executable(test_dqn_nn test_nn.cpp)
 target_link_libraries(test_dqn_nn PRIVATE pendulum::nn Catch2::Catch2WithMain)
-catch_discover_tests(test_dqn_nn TEST_PREFIX "dqn.nn: ")
+catch_discover_tests(test_dqn_nn)
 
 # Compiles the NN and learner sources itself so that Eigen's allocation check is compiled in.
 set(_nn ${PENDULUM_SOURCE_ROOT}/agents/nn/src)
@@ -18,24 +18,24 @@ target_link_libraries(test_dqn_no_alloc PRIVATE Eigen3::Eigen Threads::Threads C
 if(TARGET pendulum_openblas)
   target_link_libraries(test_dqn_no_alloc PRIVATE pendulum_openblas)
 endif()
-catch_discover_tests(test_dqn_no_alloc TEST_PREFIX "dqn.nn: ")
+catch_discover_tests(test_dqn_no_alloc)
 
 # The kernels (reference / fused Eigen / fused OpenBLAS) against each other, with OpenBLAS's core
 # variables unset and set as the development machines set them.
 add_executable(test_dqn_kernels test_kernels.cpp)
 target_link_libraries(test_dqn_kernels PRIVATE pendulum::dqn Catch2::Catch2WithMain)
-add_test(NAME "dqn.nn: kernels agree (OpenBLAS picks its core)" COMMAND test_dqn_kernels)
-set_tests_properties("dqn.nn: kernels agree (OpenBLAS picks its core)" PROPERTIES
+add_test(NAME "nn: kernels agree (OpenBLAS picks its core)" COMMAND test_dqn_kernels)
+set_tests_properties("nn: kernels agree (OpenBLAS picks its core)" PROPERTIES
   ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=unset:;OPENBLAS_L2_SIZE=unset:;PENDULUM_NN_KERNEL=unset:")
-add_test(NAME "dqn.nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
-set_tests_properties("dqn.nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
+add_test(NAME "nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
+set_tests_properties("nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
   ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;PENDULUM_NN_KERNEL=unset:")
 
 add_executable(test_dqn test_dqn.cpp)
 target_link_libraries(test_dqn PRIVATE pendulum::dqn Catch2::Catch2WithMain)
 target_compile_definitions(test_dqn PRIVATE PENDULUM_DQN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PENDULUM_SOURCE_ROOT_DIR="${PENDULUM_SOURCE_ROOT}")
-catch_discover_tests(test_dqn TEST_PREFIX "dqn: ")
+catch_discover_tests(test_dqn)
 
 # The program end to end, and the Python checkpoint reader against the C++ policy.
 add_test(NAME "dqn: cli train/eval/bench and the Python checkpoint reader"

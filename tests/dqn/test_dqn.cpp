@@ -55,7 +55,7 @@ std::vector<std::string> learning_rows(const fs::path& p) {
 
 }  // namespace
 
-TEST_CASE("the replay buffer wraps around and keeps the newest transitions") {
+TEST_CASE("dqn: the replay buffer wraps around and keeps the newest transitions") {
   dqn::ReplayBuffer b(3, 2);
   for (int i = 0; i < 5; ++i) {
     const float o[2] = {float(i), 0.0f}, o2[2] = {float(i) + 0.5f, 1.0f};
@@ -89,7 +89,7 @@ TEST_CASE("the replay buffer wraps around and keeps the newest transitions") {
   CHECK(seen[2] > 50);
 }
 
-TEST_CASE("DQN learns the optimal Q of a two-state chain") {
+TEST_CASE("dqn: DQN learns the optimal Q of a two-state chain") {
   // s0 --a0--> end, r = 0.5;  s0 --a1--> s1, r = 0;  s1 --a1--> end, r = 1;  s1 --a0--> end, r = 0.
   // γ = 0.9: Q*(s0) = (0.5, 0.9), Q*(s1) = (0, 1).
   for (const bool cache : {false, true})
@@ -129,7 +129,7 @@ TEST_CASE("DQN learns the optimal Q of a two-state chain") {
     }
 }
 
-TEST_CASE("the target cache gives the same updates as recomputing the target network") {
+TEST_CASE("dqn: the target cache gives the same updates as recomputing the target network") {
   dqn::ReplayBuffer b(500, 5);
   std::mt19937_64 fill(4);
   std::normal_distribution<float> n(0.0f, 1.0f);
@@ -159,7 +159,7 @@ TEST_CASE("the target cache gives the same updates as recomputing the target net
   CHECK(plain.online().flat().isApprox(cached.online().flat(), 1e-5f));
 }
 
-TEST_CASE("a network survives save and load bit for bit") {
+TEST_CASE("dqn: a network survives save and load bit for bit") {
   std::mt19937_64 rng(11);
   nn::Mlp net({5, 256, 256, 3});
   nn::initialise(net, nn::Init::pytorch, rng);
@@ -189,7 +189,7 @@ TEST_CASE("a network survives save and load bit for bit") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("the target network is copied exactly at its interval") {
+TEST_CASE("dqn: the target network is copied exactly at its interval") {
   const fs::path dir = fresh_dir("target");
   dqn::TrainOptions opt;
   opt.config = tiny({"dqn.total_timesteps=1700", "dqn.target_update_interval=400", "eval.every_steps=0"});
@@ -207,7 +207,7 @@ TEST_CASE("the target network is copied exactly at its interval") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("a run interrupted and resumed equals the uninterrupted run") {
+TEST_CASE("dqn: a run interrupted and resumed equals the uninterrupted run") {
   for (const char* threads : {"1", "2"}) {
     INFO("threads " << threads);
     const std::vector<std::string> o{std::string("dqn.threads=") + threads};
@@ -241,7 +241,7 @@ TEST_CASE("a run interrupted and resumed equals the uninterrupted run") {
   }
 }
 
-TEST_CASE("a finished run folder is not overwritten") {
+TEST_CASE("dqn: a finished run folder is not overwritten") {
   const fs::path dir = fresh_dir("twice");
   dqn::TrainOptions opt;
   opt.config = tiny({"dqn.total_timesteps=300", "eval.every_steps=0"});
@@ -251,7 +251,7 @@ TEST_CASE("a finished run folder is not overwritten") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("bad configurations are refused naming the file and the key") {
+TEST_CASE("dqn: bad configurations are refused naming the file and the key") {
   auto error_of = [](const std::vector<std::string>& o) {
     try {
       tiny(o);

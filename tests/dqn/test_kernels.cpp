@@ -38,7 +38,7 @@ double relative_gap(const float* a, const float* b, std::size_t n) {
 
 }  // namespace
 
-TEST_CASE("OpenBLAS is linked, agrees with Eigen, runs one thread, and says which core") {
+TEST_CASE("nn: OpenBLAS is linked, agrees with Eigen, runs one thread, and says which core") {
   if (!nn::blas_linked()) {
     WARN("this build does not link OpenBLAS (PENDULUM_NN_BLAS=OFF): nothing to check");
     return;
@@ -53,7 +53,7 @@ TEST_CASE("OpenBLAS is linked, agrees with Eigen, runs one thread, and says whic
   CHECK((nn::auto_kernel() == Kernel::blas) == nn::blas_core_is_avx512());
 }
 
-TEST_CASE("gemm: every transpose combination and beta of OpenBLAS equals Eigen's") {
+TEST_CASE("nn: gemm: every transpose combination and beta of OpenBLAS equals Eigen's") {
   if (!nn::blas_linked()) {
     WARN("this build does not link OpenBLAS: nothing to compare");
     return;
@@ -79,7 +79,7 @@ TEST_CASE("gemm: every transpose combination and beta of OpenBLAS equals Eigen's
   }
 }
 
-TEST_CASE("fused forward and backward equal the reference for every layer shape class") {
+TEST_CASE("nn: fused forward and backward equal the reference for every layer shape class") {
   std::mt19937_64 rng(11);
   // 5-256-256-3: the paper's (small input, GEMM, GEMM fused with the small output);
   // 5-40-30-20-3: a GEMM layer with its own bias pass; 3-6-5-2: small layers only;
@@ -117,7 +117,7 @@ TEST_CASE("fused forward and backward equal the reference for every layer shape 
   }
 }
 
-TEST_CASE("a short run of DQN updates follows the same path with every kernel") {
+TEST_CASE("nn: a short run of DQN updates follows the same path with every kernel") {
   dqn::ReplayBuffer buffer(4000, 5);
   std::mt19937_64 fill(5);
   std::normal_distribution<float> normal(0.0f, 1.0f);

@@ -36,7 +36,7 @@ float min_hidden_margin(const Mlp& net, const Matrix& x) {
 
 }  // namespace
 
-TEST_CASE("backward matches central finite differences for every weight, bias and input") {
+TEST_CASE("nn: backward matches central finite differences for every weight, bias and input") {
   std::mt19937_64 rng(7);
   Mlp net({3, 6, 5, 2});
   initialise(net, Init::he, rng);
@@ -73,7 +73,7 @@ TEST_CASE("backward matches central finite differences for every weight, bias an
     }
 }
 
-TEST_CASE("a forward on the first n columns ignores the rest of the workspace") {
+TEST_CASE("nn: a forward on the first n columns ignores the rest of the workspace") {
   std::mt19937_64 rng(1);
   Mlp net({5, 8, 3});
   initialise(net, Init::pytorch, rng);
@@ -86,7 +86,7 @@ TEST_CASE("a forward on the first n columns ignores the rest of the workspace") 
   CHECK(a.isApprox(b, 1e-6f));
 }
 
-TEST_CASE("Huber loss and its gradient match the definition and finite differences") {
+TEST_CASE("nn: Huber loss and its gradient match the definition and finite differences") {
   const float pred[4] = {0.2f, -3.0f, 2.5f, 1.0f};
   const float target[4] = {0.0f, 0.0f, 0.0f, 1.5f};
   float grad[4];
@@ -108,7 +108,7 @@ TEST_CASE("Huber loss and its gradient match the definition and finite differenc
   }
 }
 
-TEST_CASE("Adam reproduces hand-computed steps (torch.optim.Adam arithmetic)") {
+TEST_CASE("nn: Adam reproduces hand-computed steps (torch.optim.Adam arithmetic)") {
   Adam adam(2, AdamConfig{0.1f, 0.9f, 0.999f, 1e-8f});
   Vector p(2), g(2);
   p << 1.0f, -2.0f;
@@ -131,7 +131,7 @@ TEST_CASE("Adam reproduces hand-computed steps (torch.optim.Adam arithmetic)") {
   CHECK(adam.steps == 2);
 }
 
-TEST_CASE("gradient-norm clipping scales to max_norm and leaves small gradients alone") {
+TEST_CASE("nn: gradient-norm clipping scales to max_norm and leaves small gradients alone") {
   Vector g(2);
   g << 30.0f, 40.0f;
   CHECK(clip_grad_norm(g, 10.0f) == Approx(50.0f));
@@ -144,7 +144,7 @@ TEST_CASE("gradient-norm clipping scales to max_norm and leaves small gradients 
   CHECK(s[1] == 4.0f);
 }
 
-TEST_CASE("initialisations respect their bounds") {
+TEST_CASE("nn: initialisations respect their bounds") {
   std::mt19937_64 rng(3);
   Mlp net({5, 256, 3});
   initialise(net, Init::pytorch, rng);
@@ -158,7 +158,7 @@ TEST_CASE("initialisations respect their bounds") {
   CHECK_THROWS_WITH(parse_init("glorot"), Catch::Contains("glorot"));
 }
 
-TEST_CASE("argmax_action agrees with the batched forward") {
+TEST_CASE("nn: argmax_action agrees with the batched forward") {
   std::mt19937_64 rng(5);
   Mlp net({5, 64, 64, 3});
   initialise(net, Init::pytorch, rng);
@@ -175,7 +175,7 @@ TEST_CASE("argmax_action agrees with the batched forward") {
   }
 }
 
-TEST_CASE("the shard pool runs every shard exactly once per run") {
+TEST_CASE("nn: the shard pool runs every shard exactly once per run") {
   ShardPool pool(3);
   struct Ctx {
     int hits[3] = {0, 0, 0};

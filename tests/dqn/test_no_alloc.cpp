@@ -59,7 +59,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace pendulum;
 
-TEST_CASE("Learner::update and update_target do not allocate") {
+TEST_CASE("nn: Learner::update and update_target do not allocate") {
   dqn::ReplayBuffer buffer(5000, 5);
   std::mt19937_64 rng(1);
   std::normal_distribution<float> n(0.0f, 1.0f);
@@ -112,7 +112,7 @@ TEST_CASE("Learner::update and update_target do not allocate") {
   }
 }
 
-TEST_CASE("the allocation counters see allocations (the check above can fail)") {
+TEST_CASE("nn: the allocation counters see allocations (the check above can fail)") {
   g_mallocs = 0;
   g_mmaps = 0;
   g_counting = true;

@@ -54,7 +54,7 @@ std::int64_t monotonic_ns() {
 
 }  // namespace
 
-TEST_CASE("gpio-sim: direction and enable outputs read back through the chip's value") {
+TEST_CASE("rig: gpio-sim: direction and enable outputs read back through the chip's value") {
   hw::GpiodChip chip(env("PENDULUM_GPIO_SIM_CHIP"));
   hw::GpiodOutput enable(chip, 23, false, "pendulum-test");
   hw::GpiodOutput direction(chip, 16, true, "pendulum-test");
@@ -69,7 +69,7 @@ TEST_CASE("gpio-sim: direction and enable outputs read back through the chip's v
   CHECK(value_of(23) == "0");
 }
 
-TEST_CASE("gpio-sim: limit switches (active low, to ground) follow the line's pull") {
+TEST_CASE("rig: gpio-sim: limit switches (active low, to ground) follow the line's pull") {
   hw::GpiodChip chip(env("PENDULUM_GPIO_SIM_CHIP"));
   pull(17, true);
   pull(18, true);
@@ -88,7 +88,7 @@ TEST_CASE("gpio-sim: limit switches (active low, to ground) follow the line's pu
   CHECK_FALSE(right.read());
 }
 
-TEST_CASE("gpio-sim: quadrature edges with kernel time stamps decode to the right count") {
+TEST_CASE("rig: gpio-sim: quadrature edges with kernel time stamps decode to the right count") {
   hw::GpiodChip chip(env("PENDULUM_GPIO_SIM_CHIP"));
   pull(20, false);
   pull(21, false);

@@ -19,7 +19,7 @@ Settings read(const std::string& yaml, std::vector<std::string> overrides = {}) 
 }
 }  // namespace
 
-TEST_CASE("the shipped lli configs parse", "[config]") {
+TEST_CASE("lli: the shipped lli configs parse", "[config]") {
   for (const char* name : {"lli-sim.yaml", "lli-sim-rt.yaml"}) {
     const std::string file = std::string(PENDULUM_SOURCE_ROOT) + "/config/" + name;
     INFO(file);
@@ -31,14 +31,14 @@ TEST_CASE("the shipped lli configs parse", "[config]") {
   }
 }
 
-TEST_CASE("defaults: loopback, lockstep, twin, watchdog 2", "[config]") {
+TEST_CASE("lli: defaults: loopback, lockstep, twin, watchdog 2", "[config]") {
   const Settings s = read("{}");
   CHECK(s.daemon.mode == Mode::lockstep);
   CHECK(s.server.control_endpoint == "tcp://127.0.0.1:10010");
   CHECK(s.daemon.watchdog_ticks == 2);
 }
 
-TEST_CASE("unknown keys and bad values are refused, naming file and key", "[config]") {
+TEST_CASE("lli: unknown keys and bad values are refused, naming file and key", "[config]") {
   CHECK_THROWS_WITH(read("modee: lockstep"),
                     Catch::Contains("lli-test-settings-") && Catch::Contains("'modee'"));
   CHECK_THROWS_WITH(read("control: {endpont: x}"), Catch::Contains("'control.endpont'"));
@@ -53,7 +53,7 @@ TEST_CASE("unknown keys and bad values are refused, naming file and key", "[conf
                     Catch::Contains("no-such-file.yaml"));
 }
 
-TEST_CASE("overrides replace values and are checked like the file", "[config]") {
+TEST_CASE("lli: overrides replace values and are checked like the file", "[config]") {
   const Settings s = read("mode: lockstep", {"mode=real_time", "watchdog.ticks=3",
                                              "control.endpoint=ipc:///tmp/x"});
   CHECK(s.daemon.mode == Mode::real_time);

@@ -72,7 +72,7 @@ struct Harness {
 
 }  // namespace
 
-TEST_CASE("lockstep steps through the daemon equal sim::TwinPlant bit for bit", "[daemon]") {
+TEST_CASE("lli: lockstep steps through the daemon equal sim::TwinPlant bit for bit", "[daemon]") {
   TwinConfig tc;
   tc.action_noise_percent = 1.0;
   tc.seed = 99;
@@ -100,7 +100,7 @@ TEST_CASE("lockstep steps through the daemon equal sim::TwinPlant bit for bit", 
   }
 }
 
-TEST_CASE("the lease: one controller, others busy but may observe, and release and disconnect end it",
+TEST_CASE("lli: the lease: one controller, others busy but may observe, and release and disconnect end it",
           "[daemon][lease]") {
   Harness h;
   CHECK(h.error_of(h.step(0, 2)) == v1::ERROR_CODE_NOT_LEASE_HOLDER);
@@ -136,7 +136,7 @@ TEST_CASE("the lease: one controller, others busy but may observe, and release a
   }
 }
 
-TEST_CASE("the lease ends after lease_timeout without requests (injected time)", "[daemon][lease]") {
+TEST_CASE("lli: the lease ends after lease_timeout without requests (injected time)", "[daemon][lease]") {
   DaemonConfig c;
   c.lease_timeout_ns = 1'000'000'000;
   Harness h(c);
@@ -148,7 +148,7 @@ TEST_CASE("the lease ends after lease_timeout without requests (injected time)",
   CHECK(h.error_of(h.step(0, 2, 1'900'000'002)) == v1::ERROR_CODE_BUSY);
 }
 
-TEST_CASE("bad input gets an error reply, is counted, and the daemon keeps serving", "[daemon][input]") {
+TEST_CASE("lli: bad input gets an error reply, is counted, and the daemon keeps serving", "[daemon][input]") {
   DaemonConfig c;
   c.max_request_bytes = 256;
   Harness h(c);
@@ -200,7 +200,7 @@ TEST_CASE("bad input gets an error reply, is counted, and the daemon keeps servi
   REQUIRE(h.step(0, 2).has_observation());
 }
 
-TEST_CASE("invalid commands and start states are refused with INVALID_ARGUMENT", "[daemon][input]") {
+TEST_CASE("lli: invalid commands and start states are refused with INVALID_ARGUMENT", "[daemon][input]") {
   Harness h;
   REQUIRE(h.reset(0).has_observation());
   CHECK(h.error_of(h.step(0, 3)) == v1::ERROR_CODE_INVALID_ARGUMENT);
@@ -216,7 +216,7 @@ TEST_CASE("invalid commands and start states are refused with INVALID_ARGUMENT",
   CHECK(r.observation().flags().clipped_command());
 }
 
-TEST_CASE("soft limit: beyond it outward commands are zeroed, inward ones pass", "[daemon][limit]") {
+TEST_CASE("lli: soft limit: beyond it outward commands are zeroed, inward ones pass", "[daemon][limit]") {
   DaemonConfig c;
   c.soft_limit = 0.3;
   Harness h(c);
@@ -236,7 +236,7 @@ TEST_CASE("soft limit: beyond it outward commands are zeroed, inward ones pass",
   CHECK(h.step(0, 2).observation().applied_voltage() == 12.0);
 }
 
-TEST_CASE("real time: a command applies from the next tick and the watchdog zeroes it after "
+TEST_CASE("lli: real time: a command applies from the next tick and the watchdog zeroes it after "
           "watchdog_ticks ticks (injected clock)", "[daemon][watchdog]") {
   const std::uint32_t ticks = GENERATE(1u, 2u, 5u);
   DaemonConfig c;
@@ -289,7 +289,7 @@ TEST_CASE("real time: a command applies from the next tick and the watchdog zero
   CHECK_FALSE(h.daemon.last_observation().flags.watchdog_fired);
 }
 
-TEST_CASE("real time: missed periods count towards the watchdog and the lease timeout zeroes the "
+TEST_CASE("lli: real time: missed periods count towards the watchdog and the lease timeout zeroes the "
           "motor", "[daemon][watchdog]") {
   DaemonConfig c;
   c.mode = Mode::real_time;
@@ -319,7 +319,7 @@ TEST_CASE("real time: missed periods count towards the watchdog and the lease ti
   CHECK(h.daemon.stats().leases_lost == 1);
 }
 
-TEST_CASE("faults latch 0 V, refuse steps, and a reset clears them when the cause is gone",
+TEST_CASE("lli: faults latch 0 V, refuse steps, and a reset clears them when the cause is gone",
           "[daemon][fault]") {
   auto fake = std::make_unique<FakeBackend>();
   FakeBackend& backend = *fake;
@@ -338,7 +338,7 @@ TEST_CASE("faults latch 0 V, refuse steps, and a reset clears them when the caus
   CHECK(h.step(0, 2).observation().applied_voltage() == 12.0);
 }
 
-TEST_CASE("a rig-like backend: real time only, reset only from rest, multi-period resets",
+TEST_CASE("lli: a rig-like backend: real time only, reset only from rest, multi-period resets",
           "[daemon][rig]") {
   DaemonConfig lockstep;
   CHECK_THROWS_WITH(Daemon(lockstep, std::make_unique<FakeBackend>(true)),
@@ -377,7 +377,7 @@ TEST_CASE("a rig-like backend: real time only, reset only from rest, multi-perio
                     Catch::Contains("soft_limit_m"));
 }
 
-TEST_CASE("shutdown leaves the motor at 0 V", "[daemon][safety]") {
+TEST_CASE("lli: shutdown leaves the motor at 0 V", "[daemon][safety]") {
   DaemonConfig c;
   c.mode = Mode::real_time;
   auto fake = std::make_unique<FakeBackend>();
@@ -392,7 +392,7 @@ TEST_CASE("shutdown leaves the motor at 0 V", "[daemon][safety]") {
   CHECK(backend.state() == BackendState::inactive);
 }
 
-TEST_CASE("TickScheduler: absolute deadlines, missed ones skipped and counted", "[clock]") {
+TEST_CASE("lli: TickScheduler: absolute deadlines, missed ones skipped and counted", "[clock]") {
   ManualClock clock(1'000);
   TickScheduler s(kDt, clock.now_ns());
   CHECK(s.next_deadline() == 1'000 + kDt);
@@ -416,7 +416,7 @@ TEST_CASE("TickScheduler: absolute deadlines, missed ones skipped and counted", 
   CHECK(s.on_wake(clock.now_ns()) == 1);
 }
 
-TEST_CASE("the fuzzing entry point answers any bytes", "[daemon][input]") {
+TEST_CASE("lli: the fuzzing entry point answers any bytes", "[daemon][input]") {
   DaemonConfig c;
   Daemon d(c, std::make_unique<TwinBackend>(TwinConfig{}));
   v1::Envelope r;

@@ -1,5 +1,5 @@
 // Inputs the fuzzer (lli/fuzz) found, replayed as unit tests so that they stay fixed, plus the
-// rules added for issue 8 (observe-only access, superseded commands) checked with injected time.
+// rules of authenticated access (observe-only access, superseded commands) checked with injected time.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -52,7 +52,7 @@ DaemonConfig real_time() {
 
 }  // namespace
 
-TEST_CASE("fuzz regression: absurd start states are refused, the daemon goes on", "[fuzz]") {
+TEST_CASE("lli: fuzz regression: absurd start states are refused, the daemon goes on", "[fuzz]") {
   // Found by the fuzzer: (1) x = 3e223 overflowed during missed periods and Simulator::step's
   // exception escaped TwinBackend::read (noexcept): std::terminate; (2) thetadot = -4e71 kept
   // the adaptive integrator busy for minutes: one request froze the daemon. Starts are now
@@ -95,7 +95,7 @@ TEST_CASE("fuzz regression: absurd start states are refused, the daemon goes on"
   CHECK_FALSE(daemon.last_observation().flags.fault_latched);
 }
 
-TEST_CASE("an observe-only client can read everything but never takes the lease", "[security]") {
+TEST_CASE("lli: an observe-only client can read everything but never takes the lease", "[security]") {
   const Mode mode = GENERATE(Mode::lockstep, Mode::real_time);
   DaemonConfig config;
   config.mode = mode;
@@ -126,7 +126,7 @@ TEST_CASE("an observe-only client can read everything but never takes the lease"
   CHECK(daemon.backend().state() == BackendState::active);
 }
 
-TEST_CASE("real time: of several commands within one period the latest wins, and is counted",
+TEST_CASE("lli: real time: of several commands within one period the latest wins, and is counted",
           "[watchdog]") {
   Daemon daemon(real_time(), std::make_unique<TwinBackend>(TwinConfig{}));
   Client c{daemon, "fast"};

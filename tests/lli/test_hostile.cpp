@@ -64,7 +64,7 @@ struct LogCapture {
 
 }  // namespace
 
-TEST_CASE("connections: a disconnect read after a newcomer's request on the same descriptor "
+TEST_CASE("lli: connections: a disconnect read after a newcomer's request on the same descriptor "
           "ends the closed client's lease, not the newcomer's",
           "[hostile][lease]") {
   // The defect: the old table mapped descriptor -> last routing id seen on it, so the newcomer's
@@ -90,7 +90,7 @@ TEST_CASE("connections: a disconnect read after a newcomer's request on the same
   CHECK(closed == std::vector<std::string>{b});
 }
 
-TEST_CASE("connections: requests still queued from a closed connection are stale", "[hostile][lease]") {
+TEST_CASE("lli: connections: requests still queued from a closed connection are stale", "[hostile][lease]") {
   ConnectionTable t;
   std::vector<std::string> closed;
   const std::string a = router_id(10), b = router_id(11);
@@ -107,7 +107,7 @@ TEST_CASE("connections: requests still queued from a closed connection are stale
   CHECK(closed.empty());
 }
 
-TEST_CASE("connections: a closed client's unread request bound to the newcomer's connection is "
+TEST_CASE("lli: connections: a closed client's unread request bound to the newcomer's connection is "
           "ended as soon as the newcomer speaks",
           "[hostile][lease]") {
   // a never spoke before closing, so its DISCONNECTED named nobody; its late request is then
@@ -126,7 +126,7 @@ TEST_CASE("connections: a closed client's unread request bound to the newcomer's
   CHECK(t.bound(9, b));
 }
 
-TEST_CASE("connections: a client-chosen routing id may come back on a new connection",
+TEST_CASE("lli: connections: a client-chosen routing id may come back on a new connection",
           "[hostile][lease]") {
   ConnectionTable t;
   std::vector<std::string> closed;
@@ -140,7 +140,7 @@ TEST_CASE("connections: a client-chosen routing id may come back on a new connec
   CHECK(t.open_connections() == 1);
 }
 
-TEST_CASE("the lease follows the connection table: the newcomer on a reused descriptor takes a "
+TEST_CASE("lli: the lease follows the connection table: the newcomer on a reused descriptor takes a "
           "free lease",
           "[hostile][lease]") {
   // The daemon side of the scenario above: a's disconnect ends a's lease, b may reset.
@@ -162,7 +162,7 @@ TEST_CASE("the lease follows the connection table: the newcomer on a reused desc
   CHECK(d.lease_holder() == b);
 }
 
-TEST_CASE("a loop of Hellos with an empty or overlong name logs one line per connection",
+TEST_CASE("lli: a loop of Hellos with an empty or overlong name logs one line per connection",
           "[hostile][log]") {
   LogCapture log;
   Daemon d(DaemonConfig{}, std::make_unique<TwinBackend>(TwinConfig{}));
@@ -179,7 +179,7 @@ TEST_CASE("a loop of Hellos with an empty or overlong name logs one line per con
   CHECK(log.count("\nERROR fake") == 0);
 }
 
-TEST_CASE("a churn of connecting clients is logged at a bounded rate (injected time)", "[hostile][log]") {
+TEST_CASE("lli: a churn of connecting clients is logged at a bounded rate (injected time)", "[hostile][log]") {
   LogCapture log;
   Daemon d(DaemonConfig{}, std::make_unique<TwinBackend>(TwinConfig{}));
   for (int i = 0; i < 1000; ++i) {
@@ -193,7 +193,7 @@ TEST_CASE("a churn of connecting clients is logged at a bounded rate (injected t
   CHECK(log.count("'churn'") >= 20);
 }
 
-TEST_CASE("reset: absurd or non-finite start states are refused naming the field", "[hostile][input]") {
+TEST_CASE("lli: reset: absurd or non-finite start states are refused naming the field", "[hostile][input]") {
   Daemon d(DaemonConfig{}, std::make_unique<TwinBackend>(TwinConfig{}));
   std::uint64_t id = 1;
   const auto reset_to = [&](double x, double xdot, double theta, double thetadot) {
@@ -224,7 +224,7 @@ TEST_CASE("reset: absurd or non-finite start states are refused naming the field
   CHECK(ok.observation().state().theta() == Approx(-M_PI + 0.25).margin(1e-12));
 }
 
-TEST_CASE("telemetry: a full queue drops and counts, never blocks the caller", "[hostile][telemetry]") {
+TEST_CASE("lli: telemetry: a full queue drops and counts, never blocks the caller", "[hostile][telemetry]") {
   zmq::context_t ctx(1);
   TelemetryPublisher pub(ctx, "inproc://hostile-queue", SecuritySettings{});
   // Far more than the queue holds, faster than the thread drains: some must be dropped, and
@@ -239,7 +239,7 @@ TEST_CASE("telemetry: a full queue drops and counts, never blocks the caller", "
   CHECK(pub.dropped() == 100000 - accepted + 1);
 }
 
-TEST_CASE("telemetry: too many distinct subscriptions restart the socket and subscribers come back",
+TEST_CASE("lli: telemetry: too many distinct subscriptions restart the socket and subscribers come back",
           "[hostile][telemetry]") {
   zmq::context_t ctx(1);
   TelemetryLimits limits;
@@ -267,7 +267,7 @@ TEST_CASE("telemetry: too many distinct subscriptions restart the socket and sub
   CHECK(got);
 }
 
-TEST_CASE("telemetry: an oversized subscription closes that connection, nothing is allocated for it",
+TEST_CASE("lli: telemetry: an oversized subscription closes that connection, nothing is allocated for it",
           "[hostile][telemetry]") {
   zmq::context_t ctx(1);
   TelemetryPublisher pub(ctx, "tcp://127.0.0.1:*", SecuritySettings{});

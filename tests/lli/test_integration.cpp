@@ -31,7 +31,7 @@ int policy(const sim::Observation& o) {
 
 }  // namespace
 
-TEST_CASE("a lockstep episode through the daemon equals the in-process twin bit for bit",
+TEST_CASE("lli: a lockstep episode through the daemon equals the in-process twin bit for bit",
           "[integration]") {
   const std::string transport = GENERATE(as<std::string>{}, "tcp", "ipc");
   DaemonProcess daemon(kSim, {"--set", "twin.action_noise_percent=1"}, transport);
@@ -78,7 +78,7 @@ TEST_CASE("a lockstep episode through the daemon equals the in-process twin bit 
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("a second client is refused the lease and can observe", "[integration][lease]") {
+TEST_CASE("lli: a second client is refused the lease and can observe", "[integration][lease]") {
   DaemonProcess daemon(kSim);
   env::LliClient a(daemon.control, 5000, "controller"), b(daemon.control, 5000, "observer");
   const auto info = a.hello();
@@ -115,7 +115,7 @@ TEST_CASE("a second client is refused the lease and can observe", "[integration]
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("random bytes, truncated envelopes, wrong versions and extra frames each get an error "
+TEST_CASE("lli: random bytes, truncated envelopes, wrong versions and extra frames each get an error "
           "and the daemon keeps serving", "[integration][input]") {
   DaemonProcess daemon(kSim);
   env::LliClient client(daemon.control);
@@ -173,7 +173,7 @@ TEST_CASE("random bytes, truncated envelopes, wrong versions and extra frames ea
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("real time: one observation per dt, and the watchdog zeroes a command after the "
+TEST_CASE("lli: real time: one observation per dt, and the watchdog zeroes a command after the "
           "configured ticks", "[integration][realtime]") {
   // A long lease timeout: on a loaded machine the 1 s default may expire while we watch the
   // telemetry, and release() below would then fail for a reason this test is not about.
@@ -238,7 +238,7 @@ TEST_CASE("real time: one observation per dt, and the watchdog zeroes a command 
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("a client killed mid-episode leaves the daemon running at 0 V, and a new client takes "
+TEST_CASE("lli: a client killed mid-episode leaves the daemon running at 0 V, and a new client takes "
           "the lease", "[integration][realtime][lease]") {
   // A lease timeout far beyond the test: only the disconnect can end the lease in time.
   DaemonProcess daemon(kRealTime, {"--set", "lease.timeout_ms=600000"});
@@ -275,7 +275,7 @@ TEST_CASE("a client killed mid-episode leaves the daemon running at 0 V, and a n
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("pendulum-lli refuses a bad config naming the key, and exits with 2", "[integration][config]") {
+TEST_CASE("lli: pendulum-lli refuses a bad config naming the key, and exits with 2", "[integration][config]") {
   const std::string file = (std::filesystem::temp_directory_path() /
                             ("lli-bad-config-" + std::to_string(::getpid()) + ".yaml")).string();
   std::ofstream(file) << "mode: lockstep\nwatchdog: {tick: 3}\n";

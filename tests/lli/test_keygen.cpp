@@ -11,7 +11,7 @@
 namespace fs = std::filesystem;
 using namespace pendulum::lli;
 
-TEST_CASE("keygen creates a missing key folder, owner-only, and the pair reads back") {
+TEST_CASE("lli: keygen creates a missing key folder, owner-only, and the pair reads back") {
   const fs::path base = fs::temp_directory_path() / ("pendulum-keygen-" + std::to_string(::getpid()));
   fs::remove_all(base);
   const fs::path prefix = base / "keys" / "server";

@@ -101,7 +101,7 @@ DaemonConfig real_time() {
 
 }  // namespace
 
-TEST_CASE("watchdog: WATCHDOG=1 only while ticks progress in real time, every watchdog/4",
+TEST_CASE("lli: watchdog: WATCHDOG=1 only while ticks progress in real time, every watchdog/4",
           "[daemon][supervisor]") {
   RecordingSupervisor sup;
   Daemon d(real_time(), std::make_unique<FakeBackend>(true));
@@ -131,7 +131,7 @@ TEST_CASE("watchdog: WATCHDOG=1 only while ticks progress in real time, every wa
   CHECK(sup.count("WATCHDOG=1") == pings + 1);
 }
 
-TEST_CASE("watchdog: in lockstep requests and idle turns of the loop are the progress",
+TEST_CASE("lli: watchdog: in lockstep requests and idle turns of the loop are the progress",
           "[daemon][supervisor]") {
   RecordingSupervisor sup;
   Daemon d(DaemonConfig{}, std::make_unique<FakeBackend>());
@@ -152,7 +152,7 @@ TEST_CASE("watchdog: in lockstep requests and idle turns of the loop are the pro
   CHECK(sup.messages.size() == before);
 }
 
-TEST_CASE("STATUS says what the daemon does, on every change; READY after the start-up procedure",
+TEST_CASE("lli: STATUS says what the daemon does, on every change, READY after the start-up procedure",
           "[daemon][supervisor]") {
   RecordingSupervisor sup;
   auto backend = std::make_unique<FakeBackend>(true);
@@ -187,7 +187,7 @@ TEST_CASE("STATUS says what the daemon does, on every change; READY after the st
   CHECK(sup.messages.back().second.rfind("STOPPING=1", 0) == 0);
 }
 
-TEST_CASE("during the start-up procedure the daemon serves within a period; the Reset is answered "
+TEST_CASE("lli: during the start-up procedure the daemon serves within a period, the Reset is answered "
           "when it ends, competing requests get UNAVAILABLE", "[daemon][reset]") {
   auto backend = std::make_unique<FakeBackend>(true);
   backend->startup_periods = 100;
@@ -249,7 +249,7 @@ TEST_CASE("during the start-up procedure the daemon serves within a period; the 
   CHECK(a.step(1.0, now).body_case() == v1::Envelope::BODY_NOT_SET);  // a real-time step: deferred
 }
 
-TEST_CASE("legacy-port commands are one more controller: lease when free, refused when held, "
+TEST_CASE("lli: legacy-port commands are one more controller: lease when free, refused when held, "
           "watchdog", "[daemon][lease][legacy]") {
   auto backend = std::make_unique<FakeBackend>(true);
   FakeBackend& fake = *backend;
@@ -289,7 +289,7 @@ TEST_CASE("legacy-port commands are one more controller: lease when free, refuse
   REQUIRE(o.reset(now).has_observation());
 }
 
-TEST_CASE("SystemdNotifier speaks sd_notify's protocol on $NOTIFY_SOCKET, without blocking",
+TEST_CASE("lli: SystemdNotifier speaks sd_notify's protocol on $NOTIFY_SOCKET, without blocking",
           "[supervisor]") {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("pendulum-notify-" + std::to_string(::getpid()));

@@ -26,7 +26,7 @@ sim::State step(TwinBackend& twin, double v) {
 }
 }  // namespace
 
-TEST_CASE("twin: write then read is one TwinPlant step, with the same action noise stream", "[twin]") {
+TEST_CASE("lli: twin: write then read is one TwinPlant step, with the same action noise stream", "[twin]") {
   TwinConfig c;
   c.action_noise_percent = 10.0;
   TwinBackend twin(c);
@@ -40,7 +40,7 @@ TEST_CASE("twin: write then read is one TwinPlant step, with the same action noi
   }
 }
 
-TEST_CASE("twin: inactive holds 0 V and does not move", "[twin]") {
+TEST_CASE("lli: twin: inactive holds 0 V and does not move", "[twin]") {
   TwinBackend twin{TwinConfig{}};
   reset(twin, {0.1, 0.2, 0.3, 0.4});
   twin.write(12.0);
@@ -48,7 +48,7 @@ TEST_CASE("twin: inactive holds 0 V and does not move", "[twin]") {
   CHECK(twin.state() == BackendState::inactive);
 }
 
-TEST_CASE("twin: an action delay of n periods shifts the command sequence by n", "[twin][delay]") {
+TEST_CASE("lli: twin: an action delay of n periods shifts the command sequence by n", "[twin][delay]") {
   TwinConfig undelayed, delayed;
   delayed.action_delay_s = 2 * delayed.model.dt;
   TwinBackend a(undelayed), b(delayed);
@@ -71,7 +71,7 @@ TEST_CASE("twin: an action delay of n periods shifts the command sequence by n",
   }
 }
 
-TEST_CASE("twin: a fractional delay moves the cart less in the first period", "[twin][delay]") {
+TEST_CASE("lli: twin: a fractional delay moves the cart less in the first period", "[twin][delay]") {
   double previous = INFINITY;
   for (double fraction : {0.0, 0.2, 0.6, 0.95}) {
     TwinConfig c;
@@ -88,7 +88,7 @@ TEST_CASE("twin: a fractional delay moves the cart less in the first period", "[
   }
 }
 
-TEST_CASE("twin: config is strict and validated", "[twin][config]") {
+TEST_CASE("lli: twin: config is strict and validated", "[twin][config]") {
   const auto read = [](const std::string& yaml) {
     return read_twin_config(ConfigSection(YAML::Load(yaml), "twin.yaml", "twin"));
   };

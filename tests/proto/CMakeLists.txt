@@ -2,7 +2,7 @@
 add_executable(test_proto test_schema.cpp)
 target_link_libraries(test_proto PRIVATE pendulum::proto Catch2::Catch2WithMain)
 target_compile_definitions(test_proto PRIVATE PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}")
-catch_discover_tests(test_proto TEST_PREFIX "proto: ")
+catch_discover_tests(test_proto)
 
 # Debian's interpreter and its python3-zmq / python3-protobuf, not whatever python3 is on PATH.
 add_test(NAME "proto: Python example (bang-bang episode) and client against pendulum-lli"

@@ -19,7 +19,7 @@ void collect(const pb::Descriptor* d, std::map<std::string, int>& out) {
 }
 }  // namespace
 
-TEST_CASE("no field or enum value of pendulum.v1 (lli.proto) was renumbered or removed", "[proto]") {
+TEST_CASE("proto: no field or enum value of pendulum.v1 (lli.proto) was renumbered or removed", "[proto]") {
   const pb::FileDescriptor* file = v1::Envelope::descriptor()->file();
   std::map<std::string, int> now;
   for (int i = 0; i < file->message_type_count(); ++i) collect(file->message_type(i), now);
@@ -45,7 +45,7 @@ TEST_CASE("no field or enum value of pendulum.v1 (lli.proto) was renumbered or r
   CHECK(checked == int(now.size()));
 }
 
-TEST_CASE("an observation envelope round-trips and stays small", "[proto]") {
+TEST_CASE("proto: an observation envelope round-trips and stays small", "[proto]") {
   v1::Envelope e;
   e.set_protocol_version(v1::PROTOCOL_VERSION_1);
   e.set_request_id(42);

@@ -5,7 +5,7 @@ target_link_libraries(test_qlearn PRIVATE pendulum::qlearn Catch2::Catch2WithMai
 target_compile_definitions(test_qlearn PRIVATE
   PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}"
   QLEARN_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-catch_discover_tests(test_qlearn TEST_PREFIX "qlearn: ")
+catch_discover_tests(test_qlearn)
 
 # The real program end to end: --help everywhere, a bad config refused with exit code 2.
 add_test(NAME "qlearn: cli help and refusals"

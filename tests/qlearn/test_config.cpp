@@ -28,7 +28,7 @@ void refused(const std::string& text, const std::string& key) {
 }
 }  // namespace
 
-TEST_CASE("the shipped configurations read as the paper's grids", "[config]") {
+TEST_CASE("qlearn: the shipped configurations read as the paper's grids", "[config]") {
   const fs::path root = PENDULUM_SOURCE_ROOT;
   const auto ten = root / "config/qlearning-10bins.yaml";
   const RunConfig a = read_run_config(base::load_config(ten), ten.string());
@@ -55,7 +55,7 @@ TEST_CASE("the shipped configurations read as the paper's grids", "[config]") {
   CHECK(c.env.parameters.U == 2.4);
 }
 
-TEST_CASE("unknown keys and impossible values are refused, naming file and key", "[config]") {
+TEST_CASE("qlearn: unknown keys and impossible values are refused, naming file and key", "[config]") {
   refused("qlearning: {alpah: 0.1}", "qlearning.alpah");
   refused("qlearnin: {alpha: 0.1}", "qlearnin");
   refused("qlearning: {bins: {x: 10, theta: 10}}", "qlearning.bins.theta");
@@ -76,7 +76,7 @@ TEST_CASE("unknown keys and impossible values are refused, naming file and key",
   refused("task: {episode_steps: 0}", "episode_steps");
 }
 
-TEST_CASE("a grid over the memory limit is refused with its size", "[config]") {
+TEST_CASE("qlearn: a grid over the memory limit is refused with its size", "[config]") {
   try {
     parse("qlearning: {bins: [50, 50, 50, 10, 10], memory_limit_mb: 100}");
     FAIL("accepted");
@@ -90,7 +90,7 @@ TEST_CASE("a grid over the memory limit is refused with its size", "[config]") {
   CHECK_NOTHROW(parse("qlearning: {bins: [50, 50, 50, 10, 10], memory_limit_mb: 200}"));
 }
 
-TEST_CASE("a checkpoint round-trips and a damaged one is refused", "[checkpoint]") {
+TEST_CASE("qlearn: a checkpoint round-trips and a damaged one is refused", "[checkpoint]") {
   const fs::path dir = fs::path(QLEARN_TEST_TMP) / "checkpoint";
   fs::remove_all(dir);
   fs::create_directories(dir);

@@ -48,7 +48,7 @@ void compare(const sim::Parameters& p, const sim::TaskConfig& task, int episodes
 
 }  // namespace
 
-TEST_CASE("FastTwin equals sim::Environment: basic model (Fig. 4a/b)", "[fast_twin]") {
+TEST_CASE("qlearn: FastTwin equals sim::Environment: basic model (Fig. 4a/b)", "[fast_twin]") {
   sim::TaskConfig task;
   compare<sim::ModelKind::basic>(sim::basic_model_parameters(), task, 3000, 1);
   sim::Parameters weak = sim::basic_model_parameters();
@@ -56,7 +56,7 @@ TEST_CASE("FastTwin equals sim::Environment: basic model (Fig. 4a/b)", "[fast_tw
   compare<sim::ModelKind::basic>(weak, task, 300, 4);
 }
 
-TEST_CASE("FastTwin equals sim::Environment: basic integrator with friction, thetadot limit, short track",
+TEST_CASE("qlearn: FastTwin equals sim::Environment: basic integrator with friction, thetadot limit, short track",
           "[fast_twin]") {
   sim::Parameters p;  // the full model's friction values ...
   p.model = sim::ModelKind::basic;  // ... with the one-step integrator, so tanh and k_nu run
@@ -67,7 +67,7 @@ TEST_CASE("FastTwin equals sim::Environment: basic integrator with friction, the
   compare<sim::ModelKind::basic>(p, task, 200, 2);
 }
 
-TEST_CASE("FastTwin equals sim::Environment: full model", "[fast_twin]") {
+TEST_CASE("qlearn: FastTwin equals sim::Environment: full model", "[fast_twin]") {
   sim::Parameters p;
   p.U = 7.1;
   sim::TaskConfig task;
@@ -75,7 +75,7 @@ TEST_CASE("FastTwin equals sim::Environment: full model", "[fast_twin]") {
   compare<sim::ModelKind::full>(p, task, 6, 3);
 }
 
-TEST_CASE("FastTwin is chosen only where it is exact", "[fast_twin]") {
+TEST_CASE("qlearn: FastTwin is chosen only where it is exact", "[fast_twin]") {
   env::EnvironmentSpec s;
   CHECK(qlearn::fast_twin_applicable(s));
   s.task.reset_mode = sim::ResetMode::random;

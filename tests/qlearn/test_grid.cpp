@@ -19,7 +19,7 @@ int digitize_reference(const std::vector<double>& edges, double v) {
 Grid paper_grid(int n = 10) { return Grid({10, 10, n, n, n}, {0.36, 1.0, 1.0, 1.0, 12.0}); }
 }  // namespace
 
-TEST_CASE("edges are numpy.linspace(-L, L, n)", "[grid]") {
+TEST_CASE("qlearn: edges are numpy.linspace(-L, L, n)", "[grid]") {
   const Grid g = paper_grid();
   const auto& e = g.edges(4);  // thetadot, +-12
   REQUIRE(e.size() == 10);
@@ -28,7 +28,7 @@ TEST_CASE("edges are numpy.linspace(-L, L, n)", "[grid]") {
   for (int i = 0; i < 10; ++i) CHECK(e[std::size_t(i)] == Approx(-12.0 + i * 24.0 / 9.0).epsilon(1e-15));
 }
 
-TEST_CASE("cell indexing on, next to and beyond every edge", "[grid]") {
+TEST_CASE("qlearn: cell indexing on, next to and beyond every edge", "[grid]") {
   const Grid g = paper_grid(50);
   for (int d = 0; d < qlearn::kDims; ++d) {
     const auto& e = g.edges(d);
@@ -50,7 +50,7 @@ TEST_CASE("cell indexing on, next to and beyond every edge", "[grid]") {
   }
 }
 
-TEST_CASE("cell indexing equals numpy.digitize on random values", "[grid]") {
+TEST_CASE("qlearn: cell indexing equals numpy.digitize on random values", "[grid]") {
   for (int n : {1, 2, 3, 10, 50}) {
     const Grid g({n, n, n, n, n}, {0.36, 1.0, 1.0, 1.0, 12.0});
     std::mt19937_64 rng(n);
@@ -64,7 +64,7 @@ TEST_CASE("cell indexing equals numpy.digitize on random values", "[grid]") {
   }
 }
 
-TEST_CASE("the flat index covers the table exactly once", "[grid]") {
+TEST_CASE("qlearn: the flat index covers the table exactly once", "[grid]") {
   const Grid g({2, 1, 3, 1, 2}, {1, 1, 1, 1, 1});
   REQUIRE(g.states() == 3u * 2u * 4u * 2u * 3u);
   std::vector<int> seen(g.states(), 0);
@@ -76,21 +76,21 @@ TEST_CASE("the flat index covers the table exactly once", "[grid]") {
   for (int s : seen) CHECK(s == 1);
 }
 
-TEST_CASE("Q-table sizes of the paper's grids", "[grid]") {
+TEST_CASE("qlearn: Q-table sizes of the paper's grids", "[grid]") {
   CHECK(paper_grid(10).entries() == 3u * 161051u);  // 3 x 11^5
   const Grid fine({10, 10, 50, 50, 50}, {0.36, 1.0, 1.0, 1.0, 12.0});
   CHECK(fine.entries() == 3u * 121u * 132651u);     // 3 x 11^2 x 51^3 = 48.2 M
   CHECK(fine.bytes() == fine.entries() * 4u);
 }
 
-TEST_CASE("a bad grid is refused", "[grid]") {
+TEST_CASE("qlearn: a bad grid is refused", "[grid]") {
   CHECK_THROWS_WITH(Grid({0, 10, 10, 10, 10}, {1, 1, 1, 1, 1}), Catch::Contains("bins.x"));
   CHECK_THROWS_WITH(Grid({10, 10, 10, 10, 10}, {1, 1, 1, 1, -1}), Catch::Contains("limits.thetadot"));
   CHECK_THROWS_WITH(Grid({100000, 100000, 100000, 100000, 100000}, {1, 1, 1, 1, 1}),
                     Catch::Contains("address space"));
 }
 
-TEST_CASE("epsilon schedule values (paper.md §4)", "[schedule]") {
+TEST_CASE("qlearn: epsilon schedule values (docs/paper-agents.md)", "[schedule]") {
   // d = episodes / 10 = 100 for 1000 episodes.
   const double d = 100.0, emin = 0.1;
   CHECK(qlearn::epsilon_for_episode(0, d, emin) == 1.0);    // 1 - log10(0.01) = 3, capped

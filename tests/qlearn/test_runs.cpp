@@ -66,7 +66,7 @@ fs::path fresh(const std::string& name) {
 
 }  // namespace
 
-TEST_CASE("a short train writes a complete run folder, and eval reproduces its last score", "[run]") {
+TEST_CASE("qlearn: a short train writes a complete run folder, and eval reproduces its last score", "[run]") {
   const fs::path dir = fresh("short");
   auto args = short_run("3000");
   args.insert(args.begin(), {"train", "--run-dir", dir.string()});
@@ -105,7 +105,7 @@ TEST_CASE("a short train writes a complete run folder, and eval reproduces its l
   CHECK(run(args) == 2);
 }
 
-TEST_CASE("resume equals an uninterrupted run", "[run]") {
+TEST_CASE("qlearn: resume equals an uninterrupted run", "[run]") {
   const fs::path whole = fresh("whole"), parts = fresh("parts");
   auto a = short_run("2500");
   a.insert(a.begin(), {"train", "--run-dir", whole.string()});
@@ -138,7 +138,7 @@ TEST_CASE("resume equals an uninterrupted run", "[run]") {
   CHECK(run({"train", "--resume", parts.string()}) == 2);
 }
 
-TEST_CASE("the Q-table size is said at start-up and an oversized grid is refused before anything is written",
+TEST_CASE("qlearn: the Q-table size is said at start-up and an oversized grid is refused before anything is written",
           "[run]") {
   const fs::path dir = fresh("oversized");
   CHECK(run({"train", "--config", kConfig, "--run-dir", dir.string(), "--set", "qlearning.bins=[50, 50, 50, 10, 10]",

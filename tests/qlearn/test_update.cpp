@@ -48,7 +48,7 @@ RunConfig toy_config(std::uint64_t episodes, double gamma) {
 
 }  // namespace
 
-TEST_CASE("one hand-computed Q-learning update", "[update]") {
+TEST_CASE("qlearn: one hand-computed Q-learning update", "[update]") {
   float q[3] = {0.2f, -0.4f, 0.0f};
   const float next[3] = {1.0f, 3.0f, 2.0f};
   // target = r + gamma * max Q(s') = 0.5 + 0.99 * 3 = 3.47; Q += 0.1 * (3.47 - (-0.4)) = 0.387
@@ -63,7 +63,7 @@ TEST_CASE("one hand-computed Q-learning update", "[update]") {
   CHECK(t[2] == Approx(1.0 + 0.1 * (0.5 - 1.0)).epsilon(1e-6));
 }
 
-TEST_CASE("greedy action is numpy.argmax (first maximum)", "[update]") {
+TEST_CASE("qlearn: greedy action is numpy.argmax (first maximum)", "[update]") {
   const float zeros[3] = {0, 0, 0}, a[3] = {1, 2, 2}, b[3] = {-1, -3, -0.5f}, c[3] = {5, 5, 4};
   CHECK(greedy_action(zeros) == 0);
   CHECK(greedy_action(a) == 1);
@@ -71,7 +71,7 @@ TEST_CASE("greedy action is numpy.argmax (first maximum)", "[update]") {
   CHECK(greedy_action(c) == 0);
 }
 
-TEST_CASE("the first update through the training loop is alpha * r", "[update]") {
+TEST_CASE("qlearn: the first update through the training loop is alpha * r", "[update]") {
   RunConfig c = toy_config(1, 0.99);
   Agent agent(c, Grid(c.q.bins, c.q.limits));
   ToyMdp env;
@@ -88,7 +88,7 @@ TEST_CASE("the first update through the training loop is alpha * r", "[update]")
   CHECK(agent.progress().episode == 1);
 }
 
-TEST_CASE("terminal transitions bootstrap only when configured", "[update]") {
+TEST_CASE("qlearn: terminal transitions bootstrap only when configured", "[update]") {
   for (bool bootstrap : {true, false}) {
     RunConfig c = toy_config(3000, 0.9);
     c.q.bootstrap_terminal = bootstrap;
@@ -105,7 +105,7 @@ TEST_CASE("terminal transitions bootstrap only when configured", "[update]") {
   }
 }
 
-TEST_CASE("Q converges to the known values of a 2-state MDP", "[update]") {
+TEST_CASE("qlearn: Q converges to the known values of a 2-state MDP", "[update]") {
   const double gamma = 0.9;
   RunConfig c = toy_config(30000, gamma);
   Agent agent(c, Grid(c.q.bins, c.q.limits));
@@ -139,7 +139,7 @@ std::vector<float> train_table(const RunConfig& c) {
 }
 }  // namespace
 
-TEST_CASE("the same seed gives the same table, another seed another", "[update]") {
+TEST_CASE("qlearn: the same seed gives the same table, another seed another", "[update]") {
   const auto a = train_table(pendulum_config(1, 4000));
   const auto b = train_table(pendulum_config(1, 4000));
   const auto c = train_table(pendulum_config(2, 4000));
@@ -151,7 +151,7 @@ TEST_CASE("the same seed gives the same table, another seed another", "[update]"
   CHECK(nonzero > 1000);  // it did learn something
 }
 
-TEST_CASE("the progress line is throttled by the injected clock", "[update]") {
+TEST_CASE("qlearn: the progress line is throttled by the injected clock", "[update]") {
   RunConfig c = toy_config(5120, 0.9);  // 20 checks, one every 256 episodes
   for (double tick : {0.0, 0.05, 0.3}) {
     Agent agent(c, Grid(c.q.bins, c.q.limits));

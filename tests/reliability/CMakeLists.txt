@@ -1,4 +1,4 @@
-# Issue 8: CURVE between processes (Catch2), fault injection against the real daemon and
+# CURVE between processes (Catch2), fault injection against the real daemon and
 # "no lost work" against the agents' CLIs (Python scripts). Every test has a wall-clock TIMEOUT;
 # the bounds they check are in control periods (telemetry sequence numbers), not wall time.
 add_executable(test_reliability_curve test_curve.cpp)
@@ -7,7 +7,7 @@ target_link_libraries(test_reliability_curve PRIVATE pendulum::env cppzmq Catch2
 target_compile_definitions(test_reliability_curve PRIVATE
   PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}" PENDULUM_LLI_BIN="$<TARGET_FILE:pendulum-lli>")
 add_dependencies(test_reliability_curve pendulum-lli)
-catch_discover_tests(test_reliability_curve TEST_PREFIX "reliability: "
+catch_discover_tests(test_reliability_curve
                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
 
 set(PENDULUM_RELIABILITY_ENV

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Fault injection against the real pendulum-lli (issue 8). One scenario per ctest:
+"""Fault injection against the real pendulum-lli. One scenario per ctest:
 
   sigkill-agent   the controller is SIGKILLed mid-episode: 0 V within watchdog.ticks periods of its
                   last command, the lease freed by the disconnect within 20 periods (1 s)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""No lost work (issue 8), against the agents' real CLIs:
+"""No lost work, against the agents' real CLIs:
 
   kill-resume AGENT     SIGKILL the training process while it writes its checkpoint (polled for
                         the .tmp file), three times, then --resume to the end: the previous

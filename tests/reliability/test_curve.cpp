@@ -68,7 +68,7 @@ std::pair<int, std::string> run_refused(const std::string& args, int seconds = 2
 
 }  // namespace
 
-TEST_CASE("CURVE: an allowed controller key drives the twin and observers see the telemetry",
+TEST_CASE("reliability: CURVE: an allowed controller key drives the twin and observers see the telemetry",
           "[curve]") {
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
@@ -90,7 +90,7 @@ TEST_CASE("CURVE: an allowed controller key drives the twin and observers see th
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("CURVE: an observe-only key reads but cannot take the lease", "[curve]") {
+TEST_CASE("reliability: CURVE: an observe-only key reads but cannot take the lease", "[curve]") {
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
   env::LliClient bob(daemon.control, 3000, "bob", keys.of("bob"));
@@ -111,7 +111,7 @@ TEST_CASE("CURVE: an observe-only key reads but cannot take the lease", "[curve]
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("CURVE: unknown keys and plain clients are refused at the handshake", "[curve]") {
+TEST_CASE("reliability: CURVE: unknown keys and plain clients are refused at the handshake", "[curve]") {
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
   const auto refused = [&](env::CurveKeys k, const char* what) {
@@ -137,7 +137,7 @@ TEST_CASE("CURVE: unknown keys and plain clients are refused at the handshake", 
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("CURVE: agents pick the keys up from PENDULUM_LLI_SERVER_KEY / PENDULUM_LLI_CLIENT_KEY",
+TEST_CASE("reliability: CURVE: agents pick the keys up from PENDULUM_LLI_SERVER_KEY / PENDULUM_LLI_CLIENT_KEY",
           "[curve]") {
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
@@ -157,7 +157,7 @@ TEST_CASE("CURVE: agents pick the keys up from PENDULUM_LLI_SERVER_KEY / PENDULU
   CHECK(daemon.stop() == 0);
 }
 
-TEST_CASE("plain TCP listens only on loopback unless allow_insecure_network, and bad key files are refused",
+TEST_CASE("reliability: plain TCP listens only on loopback unless allow_insecure_network, and bad key files are refused",
           "[curve]") {
   // "lo" is an interface name, so the rule (which reads the address) treats it as non-loopback
   // while the socket, if bound, would still only be reachable from this machine.
@@ -210,7 +210,7 @@ int free_port_pair() {
 }
 }  // namespace
 
-TEST_CASE("the C++ client reports a dead daemon as TIMEOUT, and after a restart reconnect() and a "
+TEST_CASE("reliability: the C++ client reports a dead daemon as TIMEOUT, and after a restart reconnect() and a "
           "reset carry on", "[restart]") {
   const int port = free_port_pair();
   const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(port);

@@ -8,7 +8,7 @@
 
 using pendulum::lli::hw::Butterworth4;
 
-TEST_CASE("coefficients match the reference design butter(4, 0.5)", "[butterworth]") {
+TEST_CASE("rig: coefficients match the reference design butter(4, 0.5)", "[butterworth]") {
   // fc = fs/4 (the original rig: 12.5 Hz at 50 Hz). Reference: scipy.signal.butter(4, 0.5).
   Butterworth4 f(12.5, 50.0);
   const double b_ref[5] = {0.09398085, 0.37592340, 0.56388509, 0.37592340, 0.09398085};
@@ -32,20 +32,20 @@ double steady_gain(double f_signal, double fc, double fs) {
 }
 }  // namespace
 
-TEST_CASE("gain: 1 at DC, 1/sqrt(2) at the cut-off, -24 dB/octave beyond", "[butterworth]") {
+TEST_CASE("rig: gain: 1 at DC, 1/sqrt(2) at the cut-off, -24 dB/octave beyond", "[butterworth]") {
   CHECK(steady_gain(0.1, 10.0, 1000.0) == Approx(1.0).margin(1e-3));
   CHECK(steady_gain(10.0, 10.0, 1000.0) == Approx(std::sqrt(0.5)).margin(2e-3));
   // Analogue prototype at 4 fc: 1/sqrt(1 + 4^8) = 0.0039; the bilinear map only lowers it.
   CHECK(steady_gain(40.0, 10.0, 1000.0) < 0.0045);
 }
 
-TEST_CASE("reset(v) starts at steady state: no transient", "[butterworth]") {
+TEST_CASE("rig: reset(v) starts at steady state: no transient", "[butterworth]") {
   Butterworth4 f(12.5, 50.0);
   f.reset(0.3);
   for (int k = 0; k < 50; ++k) CHECK(f.filter(0.3) == Approx(0.3).margin(1e-12));
 }
 
-TEST_CASE("a cut-off at or above Nyquist is refused with the numbers", "[butterworth]") {
+TEST_CASE("rig: a cut-off at or above Nyquist is refused with the numbers", "[butterworth]") {
   CHECK_THROWS_WITH(Butterworth4(12.5, 20.0), Catch::Contains("12.5") && Catch::Contains("10"));
   CHECK_THROWS_AS(Butterworth4(0.0, 50.0), std::invalid_argument);
 }

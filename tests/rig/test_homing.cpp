@@ -10,7 +10,7 @@ using pendulum::lli::BackendState;
 
 // Homing is stepped once per control period (50 ms): each switch is found up to one period's
 // travel of the slow approach late (~1.3 mm), outwards at both ends alike.
-TEST_CASE("homing on the simulated rig finds both ends and centres within a period's travel", "[homing]") {
+TEST_CASE("rig: homing on the simulated rig finds both ends and centres within a period's travel", "[homing]") {
   for (double start_x : {0.1, -0.3, 0.43 /* on the right switch */, -0.425 /* on the left */}) {
     RigConfig c = rigtest::quick_config();
     c.simulated.start = {start_x, 0.0, 0.0, 0.0};
@@ -41,7 +41,7 @@ TEST_CASE("homing on the simulated rig finds both ends and centres within a peri
   }
 }
 
-TEST_CASE("homing refuses, with the reason, when the pendulum keeps swinging", "[homing]") {
+TEST_CASE("rig: homing refuses, with the reason, when the pendulum keeps swinging", "[homing]") {
   RigConfig c = rigtest::quick_config();
   c.simulated.model.k_nu = 0.0;          // an undamped pendulum never comes to rest
   c.simulated.start = {0.0, 0.0, 0.4, 0.0};
@@ -54,7 +54,7 @@ TEST_CASE("homing refuses, with the reason, when the pendulum keeps swinging", "
   CHECK_FALSE(rig->simulated_rig()->enable().level());  // motor left disabled
 }
 
-TEST_CASE("homing detects a reversed cart encoder and a wrong track length", "[homing]") {
+TEST_CASE("rig: homing detects a reversed cart encoder and a wrong track length", "[homing]") {
   RigConfig c = rigtest::quick_config();
   c.simulated.cart_direction = -1;
   auto rig = rigtest::make(c);
@@ -70,14 +70,14 @@ TEST_CASE("homing detects a reversed cart encoder and a wrong track length", "[h
   CHECK_THAT(rig2->fault_reason(), Catch::Contains("half track length"));
 }
 
-TEST_CASE("homing state machine: both switches pressed is a wiring error", "[homing]") {
+TEST_CASE("rig: homing state machine: both switches pressed is a wiring error", "[homing]") {
   Homing h(HomingConfig{}, 4e-5);
   CHECK(h.step({0, 0, 0, true, true}) == 0.0);
   CHECK(h.phase() == Homing::Phase::failed);
   CHECK_THAT(h.failure(), Catch::Contains("both limit switches"));
 }
 
-TEST_CASE("homing state machine: a seek that never ends times out", "[homing]") {
+TEST_CASE("rig: homing state machine: a seek that never ends times out", "[homing]") {
   HomingConfig k;
   k.seek_timeout_s = 2.0;
   Homing h(k, 4e-5);
@@ -92,7 +92,7 @@ TEST_CASE("homing state machine: a seek that never ends times out", "[homing]") 
   CHECK_THAT(h.failure(), Catch::Contains("seek_left_fast"));
 }
 
-TEST_CASE("reset sequencer: centres, waits for rest, and gives up after max_wait", "[homing]") {
+TEST_CASE("rig: reset sequencer: centres, waits for rest, and gives up after max_wait", "[homing]") {
   ResetConfig k;
   k.hold_s = 1.0;
   k.max_wait_s = 10.0;

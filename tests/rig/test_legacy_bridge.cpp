@@ -10,7 +10,7 @@
 
 using namespace pendulum::lli::hw;
 
-TEST_CASE("legacy PWM commands: integers and decimals parse - garbage does not", "[legacy]") {
+TEST_CASE("rig: legacy PWM commands: integers and decimals parse - garbage does not", "[legacy]") {
   CHECK(parse_legacy_pwm("120") == 120);
   CHECK(parse_legacy_pwm("  -255\n") == -255);
   CHECK(parse_legacy_pwm("+17") == 17);
@@ -22,7 +22,7 @@ TEST_CASE("legacy PWM commands: integers and decimals parse - garbage does not",
   CHECK_FALSE(parse_legacy_pwm("1e300").has_value());
 }
 
-TEST_CASE("legacy state text is 't x theta xdot thetadot'", "[legacy]") {
+TEST_CASE("rig: legacy state text is 't x theta xdot thetadot'", "[legacy]") {
   std::string out;
   format_legacy_state(1.5, {0.1, -0.2, 3.0, 4.25}, out);
   CHECK(out == "1.500000 0.100000 3.000000 -0.200000 4.250000");
@@ -35,7 +35,7 @@ int free_port_base() {
 }
 }  // namespace
 
-TEST_CASE("a pendule_pi-style client gets the state and drives the command", "[legacy]") {
+TEST_CASE("rig: a pendule_pi-style client gets the state and drives the command", "[legacy]") {
   zmq::context_t ctx(1);
   LegacyBridgeConfig cfg;
   cfg.enabled = true;

@@ -5,7 +5,7 @@
 
 using namespace pendulum::lli::hw;
 
-TEST_CASE("voltage to duty: dead zone added, applied voltage reported", "[motor]") {
+TEST_CASE("rig: voltage to duty: dead zone added, applied voltage reported", "[motor]") {
   DutyMapConfig c;  // 12 V, 255, dead zone 13 (negative) / 17 (positive)
   const DutyCommand zero = voltage_to_duty(c, 0.0);
   CHECK(zero.duty == 0.0);  // no dead-zone offset on a zero command
@@ -22,7 +22,7 @@ TEST_CASE("voltage to duty: dead zone added, applied voltage reported", "[motor]
   CHECK(neg.applied_voltage == Approx(-6.0));
 }
 
-TEST_CASE("voltage to duty: saturation is visible in the applied voltage", "[motor]") {
+TEST_CASE("rig: voltage to duty: saturation is visible in the applied voltage", "[motor]") {
   DutyMapConfig c;
   const DutyCommand full = voltage_to_duty(c, 12.0);
   CHECK(full.duty == 1.0);
@@ -32,7 +32,7 @@ TEST_CASE("voltage to duty: saturation is visible in the applied voltage", "[mot
   CHECK(voltage_to_duty(c, std::nan("")).duty == 0.0);
 }
 
-TEST_CASE("motor driver: enable low first on disable - 0 V while disabled", "[motor]") {
+TEST_CASE("rig: motor driver: enable low first on disable - 0 V while disabled", "[motor]") {
   IoJournal j;
   FakeDigitalOut enable("enable", true, &j), dir("dir", false, &j);
   FakePwm pwm(&j);
@@ -54,7 +54,7 @@ TEST_CASE("motor driver: enable low first on disable - 0 V while disabled", "[mo
   CHECK(pwm.duty() == 0.0);
 }
 
-TEST_CASE("duty map: bad configuration names the key", "[motor]") {
+TEST_CASE("rig: duty map: bad configuration names the key", "[motor]") {
   DutyMapConfig c;
   c.deadzone_positive = 300;
   CHECK_THROWS_WITH(validate(c), Catch::Contains("motor.deadzone_positive"));

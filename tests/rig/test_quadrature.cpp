@@ -8,7 +8,7 @@
 
 using namespace pendulum::lli::hw;
 
-TEST_CASE("every legal transition counts one step in its direction", "[quadrature]") {
+TEST_CASE("rig: every legal transition counts one step in its direction", "[quadrature]") {
   // Forward Gray sequence (bit 0 = A): 00 01 11 10.
   const std::uint8_t seq[4] = {0b00, 0b01, 0b11, 0b10};
   for (int start = 0; start < 4; ++start) {
@@ -22,7 +22,7 @@ TEST_CASE("every legal transition counts one step in its direction", "[quadratur
   }
 }
 
-TEST_CASE("full revolutions both ways return to the start", "[quadrature]") {
+TEST_CASE("rig: full revolutions both ways return to the start", "[quadrature]") {
   QuadratureDecoder d(0);
   for (int i = 1; i <= 2400; ++i) d.on_state(QuadratureDecoder::gray(i));
   CHECK(d.count() == 2400);
@@ -31,7 +31,7 @@ TEST_CASE("full revolutions both ways return to the start", "[quadrature]") {
   CHECK(d.illegal() == 0);
 }
 
-TEST_CASE("illegal two-bit jumps are counted and do not move the count", "[quadrature]") {
+TEST_CASE("rig: illegal two-bit jumps are counted and do not move the count", "[quadrature]") {
   const std::uint8_t pairs[4][2] = {{0b00, 0b11}, {0b11, 0b00}, {0b01, 0b10}, {0b10, 0b01}};
   for (auto& p : pairs) {
     QuadratureDecoder d(p[0]);
@@ -42,7 +42,7 @@ TEST_CASE("illegal two-bit jumps are counted and do not move the count", "[quadr
   }
 }
 
-TEST_CASE("edges: per-line events decode - a repeated level is a lost edge", "[quadrature]") {
+TEST_CASE("rig: edges: per-line events decode - a repeated level is a lost edge", "[quadrature]") {
   QuadratureDecoder d(0);
   // Forward: A up, B up, A down, B down.
   d.on_edge(0, true);
@@ -55,7 +55,7 @@ TEST_CASE("edges: per-line events decode - a repeated level is a lost edge", "[q
   CHECK(d.count() == 4);
 }
 
-TEST_CASE("high edge rates: a million random-walk edges through the Encoder", "[quadrature]") {
+TEST_CASE("rig: high edge rates: a million random-walk edges through the Encoder", "[quadrature]") {
   FakeEdgeSource src;
   src.initial = QuadratureDecoder::gray(0);
   Encoder enc(src);
@@ -79,7 +79,7 @@ TEST_CASE("high edge rates: a million random-walk edges through the Encoder", "[
   CHECK(r.healthy());
 }
 
-TEST_CASE("the decoding thread keeps up and stops", "[quadrature]") {
+TEST_CASE("rig: the decoding thread keeps up and stops", "[quadrature]") {
   FakeEdgeSource src;  // not thread-safe, so fill before starting
   for (int i = 1; i <= 5000; ++i) {
     const std::uint8_t before = QuadratureDecoder::gray(i - 1), after = QuadratureDecoder::gray(i);
@@ -95,7 +95,7 @@ TEST_CASE("the decoding thread keeps up and stops", "[quadrature]") {
 
 #include "pendulum/lli/hw/edge_merge.hpp"
 
-TEST_CASE("edge merger: per-line batches come out in time order, newer than the cut held", "[quadrature]") {
+TEST_CASE("rig: edge merger: per-line batches come out in time order, newer than the cut held", "[quadrature]") {
   EdgeMerger m;
   // Forward motion A+, B+, A-, B-, A+ at t = 10, 20, 30, 40, 50, delivered line by line.
   for (auto e : {EdgeEvent{10, 0, true}, EdgeEvent{30, 0, false}, EdgeEvent{50, 0, true}}) REQUIRE(m.push(e));
@@ -115,7 +115,7 @@ TEST_CASE("edge merger: per-line batches come out in time order, newer than the 
   CHECK(out[0].t_ns == 50);
 }
 
-TEST_CASE("edge merger: a full line queue refuses events", "[quadrature]") {
+TEST_CASE("rig: edge merger: a full line queue refuses events", "[quadrature]") {
   EdgeMerger m;
   for (std::size_t i = 0; i < EdgeMerger::kCapacity; ++i) REQUIRE(m.push({std::int64_t(i), 0, i % 2 == 0}));
   CHECK_FALSE(m.push({1000, 0, true}));

@@ -30,7 +30,7 @@ struct Loop {
 };
 }  // namespace
 
-TEST_CASE("start-up: the enable line is low and the PWM at 0 before anything else", "[rig]") {
+TEST_CASE("rig: start-up: the enable line is low and the PWM at 0 before anything else", "[rig]") {
   RigConfig c = rigtest::quick_config();
   RigHardware hw = make_simulated_hardware(c);
   SimRig* sim = hw.simulated;
@@ -45,7 +45,7 @@ TEST_CASE("start-up: the enable line is low and the PWM at 0 before anything els
   CHECK(rig.state() == BackendState::inactive);
 }
 
-TEST_CASE("info: the rig's limits and capabilities", "[rig]") {
+TEST_CASE("rig: info: the rig's limits and capabilities", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   CHECK(rig->info().kind == "rig");
@@ -60,7 +60,7 @@ TEST_CASE("info: the rig's limits and capabilities", "[rig]") {
   CHECK(rig->start_reset(r, p, reached).code == pendulum::lli::Status::Code::unsupported);
 }
 
-TEST_CASE("the voltage applied is reported and reaches the motor", "[rig]") {
+TEST_CASE("rig: the voltage applied is reported and reaches the motor", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   REQUIRE(rigtest::activate(*rig));
@@ -72,7 +72,7 @@ TEST_CASE("the voltage applied is reported and reaches the motor", "[rig]") {
   CHECK(rig->applied_voltage() == Approx(-(255.0 - 13.0) / 255.0 * 12.0));
 }
 
-TEST_CASE("soft limit zeroes outward commands - the cart stops before the hard limit", "[rig]") {
+TEST_CASE("rig: soft limit zeroes outward commands - the cart stops before the hard limit", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   REQUIRE(rigtest::activate(*rig));
@@ -88,7 +88,7 @@ TEST_CASE("soft limit zeroes outward commands - the cart stops before the hard l
   CHECK(rig->applied_voltage() == Approx(-3.0));
 }
 
-TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleared by re-homing", "[rig]") {
+TEST_CASE("rig: hard limit: latched FAULT, enable low, state still published - cleared by re-homing", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.soft_margin = 0.0;  // let the command through so the hard limit is reached
   auto rig = rigtest::make(c);
@@ -128,7 +128,7 @@ TEST_CASE("hard limit: latched FAULT, enable low, state still published - cleare
   CHECK(rig->statistics().homings == 3);
 }
 
-TEST_CASE("a limit switch closing while active latches FAULT", "[rig]") {
+TEST_CASE("rig: a limit switch closing while active latches FAULT", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   REQUIRE(rigtest::activate(*rig));
@@ -141,7 +141,7 @@ TEST_CASE("a limit switch closing while active latches FAULT", "[rig]") {
   CHECK_FALSE(sim.enable().level());
 }
 
-TEST_CASE("motor watchdog: a stalled control thread leaves the motor disabled", "[rig]") {
+TEST_CASE("rig: motor watchdog: a stalled control thread leaves the motor disabled", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.motor_timeout_s = 0.25;
   auto rig = rigtest::make(c);
@@ -159,7 +159,7 @@ TEST_CASE("motor watchdog: a stalled control thread leaves the motor disabled", 
   CHECK_FALSE(sim.enable().level());
 }
 
-TEST_CASE("reset between episodes: back to x ~ 0, pendulum at rest, then ready", "[rig]") {
+TEST_CASE("rig: reset between episodes: back to x ~ 0, pendulum at rest, then ready", "[rig]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
   REQUIRE(rigtest::activate(*rig));
@@ -184,7 +184,7 @@ TEST_CASE("reset between episodes: back to x ~ 0, pendulum at rest, then ready",
   CHECK(rig->statistics().reset_timeouts == 0);
 }
 
-TEST_CASE("a bang-bang policy runs a full 800-step episode on the simulated rig", "[rig]") {
+TEST_CASE("rig: a bang-bang policy runs a full 800-step episode on the simulated rig", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.simulated.model.k_nu = pendulum::sim::Parameters{}.k_nu;  // the paper's pendulum
   c.homing.max_wait_s = 300.0;  // which takes a while to hang still (simulated time: cheap)
@@ -211,7 +211,7 @@ TEST_CASE("a bang-bang policy runs a full 800-step episode on the simulated rig"
   CHECK(rig->simulated_rig()->end_stop_hits() == 0);
 }
 
-TEST_CASE("lost edges are reported, and fault when configured to", "[rig]") {
+TEST_CASE("rig: lost edges are reported, and fault when configured to", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.fault_on_encoder_error = true;
   auto rig = rigtest::make(c);
@@ -224,7 +224,7 @@ TEST_CASE("lost edges are reported, and fault when configured to", "[rig]") {
   CHECK_THAT(rig->fault_reason(), Catch::Contains("encoder"));
 }
 
-TEST_CASE("filter: raw and filtered both available - published per config", "[rig]") {
+TEST_CASE("rig: filter: raw and filtered both available - published per config", "[rig]") {
   RigConfig c = rigtest::quick_config();
   c.dt = 0.02;  // the original rig's 50 Hz loop, where the 12.5 Hz cut-off is valid
   c.filter.enabled = true;
@@ -280,7 +280,7 @@ int run_child_and_kill(int sig, volatile int* level) {
 }
 }  // namespace
 
-TEST_CASE("fatal signals, termination without a handler and exit() drive the enable line low", "[rig]") {
+TEST_CASE("rig: fatal signals, termination without a handler and exit() drive the enable line low", "[rig]") {
   auto* level = static_cast<volatile int*>(
       mmap(nullptr, sizeof(int), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
   REQUIRE(level != MAP_FAILED);

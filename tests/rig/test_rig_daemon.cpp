@@ -54,7 +54,7 @@ struct Daemon {
 
 }  // namespace
 
-TEST_CASE("daemon: a bang-bang episode and a reset from rest on the simulated rig", "[rig][daemon]") {
+TEST_CASE("rig: daemon: a bang-bang episode and a reset from rest on the simulated rig", "[rig][daemon]") {
   TempDir tmp;
   Daemon d(std::string(PENDULUM_SOURCE_ROOT) + "/config/lli-rig-sim.yaml", tmp.path / "ready");
   pendulum::env::EnvironmentSpec spec;
@@ -95,7 +95,7 @@ TEST_CASE("daemon: a bang-bang episode and a reset from rest on the simulated ri
   CHECK(WEXITSTATUS(status) == 0);
 }
 
-TEST_CASE("daemon: bad rig configuration names the file and key", "[rig][daemon]") {
+TEST_CASE("rig: daemon: bad rig configuration names the file and key", "[rig][daemon]") {
   TempDir tmp;
   const auto cfg = tmp.path / "bad.yaml";
   std::ofstream(cfg) << "backend: rig\nmode: lockstep\nrig:\n  hardware: simulated\n  homing:\n    hold: 3\n";

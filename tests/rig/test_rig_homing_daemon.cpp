@@ -57,7 +57,7 @@ DaemonConfig real_time() {
 
 }  // namespace
 
-TEST_CASE("homing is stepped by the ticks: activate() returns at once, each tick is one period",
+TEST_CASE("rig: homing is stepped by the ticks: activate() returns at once, each tick is one period",
           "[rig][homing]") {
   RigConfig c = rigtest::quick_config();
   auto rig = rigtest::make(c);
@@ -90,7 +90,7 @@ TEST_CASE("homing is stepped by the ticks: activate() returns at once, each tick
   CHECK(ticks < 2000);
 }
 
-TEST_CASE("the daemon serves while the rig homes and re-homes; the Reset is answered when homing "
+TEST_CASE("rig: the daemon serves while the rig homes and re-homes, the Reset is answered when homing "
           "ends, competing requests get UNAVAILABLE", "[rig][homing][daemon]") {
   RigConfig c = rigtest::quick_config();
   auto backend = rigtest::make(c);
@@ -168,7 +168,7 @@ TEST_CASE("the daemon serves while the rig homes and re-homes; the Reset is answ
   CHECK(rig.statistics().homings == 2);
 }
 
-TEST_CASE("a homing that fails latches FAULT with its reason and answers the Reset with it",
+TEST_CASE("rig: a homing that fails latches FAULT with its reason and answers the Reset with it",
           "[rig][homing][daemon]") {
   RigConfig c = rigtest::quick_config();
   c.simulated.cart_direction = -1;  // miswired encoder: homing must refuse

@@ -45,7 +45,7 @@ long count_news(RigBackend& rig, int ticks, double volts, bool drive_procedure) 
 }
 }  // namespace
 
-TEST_CASE("read(), write() and reset_tick() do not allocate", "[rig][realtime]") {
+TEST_CASE("rig: read(), write() and reset_tick() do not allocate", "[rig][realtime]") {
   RigConfig c = rigtest::quick_config();
   c.legacy.enabled = true;  // its publishing rides on every read()
   c.legacy.state_port = 30000 + static_cast<int>(::getpid() % 15000) * 2;

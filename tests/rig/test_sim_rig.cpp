@@ -10,14 +10,14 @@
 using namespace pendulum::lli::hw;
 using pendulum::sim::State;
 
-TEST_CASE("simulated rig: pins start in an unknown (unsafe) state", "[simrig]") {
+TEST_CASE("rig: simulated rig: pins start in an unknown (unsafe) state", "[simrig]") {
   SimRig rig(SimRigConfig{});
   // A driver that forgets to set enable low at start-up would be caught by these.
   CHECK(rig.enable().level());
   CHECK(rig.pwm().duty() > 0.0);
 }
 
-TEST_CASE("simulated rig: the motor obeys enable, direction and PWM minus its dead zone", "[simrig]") {
+TEST_CASE("rig: simulated rig: the motor obeys enable, direction and PWM minus its dead zone", "[simrig]") {
   SimRigConfig c;
   SimRig rig(c);
   MotorDriver motor(rig.enable(), rig.direction(), rig.pwm(), c.motor);
@@ -33,7 +33,7 @@ TEST_CASE("simulated rig: the motor obeys enable, direction and PWM minus its de
   CHECK(rig.motor_voltage() == 0.0);
 }
 
-TEST_CASE("simulated rig: decoded encoder counts follow the physics", "[simrig]") {
+TEST_CASE("rig: simulated rig: decoded encoder counts follow the physics", "[simrig]") {
   SimRigConfig c;
   c.start = State{0.0, 0.0, 0.0, 0.0};
   SimRig rig(c);
@@ -60,7 +60,7 @@ TEST_CASE("simulated rig: decoded encoder counts follow the physics", "[simrig]"
         Approx(0.0).margin(2.0 * std::numbers::pi / c.pendulum_counts_per_rev));
 }
 
-TEST_CASE("simulated rig: a pendulum spun at 50 rad/s (20 edges per ms) decodes exactly", "[simrig]") {
+TEST_CASE("rig: simulated rig: a pendulum spun at 50 rad/s (20 edges per ms) decodes exactly", "[simrig]") {
   SimRigConfig c;
   c.model.k_nu = 0.0;
   c.start = State{0.0, 0.0, 0.0, 50.0};
@@ -76,7 +76,7 @@ TEST_CASE("simulated rig: a pendulum spun at 50 rad/s (20 edges per ms) decodes 
   CHECK(r.edges > 10000);  // it slows down: the cart's friction takes energy
 }
 
-TEST_CASE("simulated rig: lost edges are noticed by the decoder", "[simrig]") {
+TEST_CASE("rig: simulated rig: lost edges are noticed by the decoder", "[simrig]") {
   SimRigConfig c;
   c.model.k_nu = 0.0;
   c.start = State{0.0, 0.0, 0.0, 5.0};
@@ -89,7 +89,7 @@ TEST_CASE("simulated rig: lost edges are noticed by the decoder", "[simrig]") {
   CHECK_FALSE(pend.read().healthy());
 }
 
-TEST_CASE("simulated rig: switches close at their positions - the end stop halts the cart", "[simrig]") {
+TEST_CASE("rig: simulated rig: switches close at their positions - the end stop halts the cart", "[simrig]") {
   SimRigConfig c;
   c.start = State{0.40, 0.0, 0.0, 0.0};
   SimRig rig(c);

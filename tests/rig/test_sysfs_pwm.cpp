@@ -17,7 +17,7 @@ void make_exported_channel(const std::filesystem::path& root) {
 }
 }  // namespace
 
-TEST_CASE("sysfs PWM: start-up writes duty 0 before the period, leaves it disabled", "[sysfs]") {
+TEST_CASE("rig: sysfs PWM: start-up writes duty 0 before the period, leaves it disabled", "[sysfs]") {
   TempDir tmp;
   make_exported_channel(tmp.path);
   SysfsPwmConfig c;
@@ -46,7 +46,7 @@ TEST_CASE("sysfs PWM: start-up writes duty 0 before the period, leaves it disabl
   CHECK(slurp(tmp.path / "pwmchip0/pwm0/enable") == "0\n");
 }
 
-TEST_CASE("sysfs PWM: exports a missing channel and names the file it waited for", "[sysfs]") {
+TEST_CASE("rig: sysfs PWM: exports a missing channel and names the file it waited for", "[sysfs]") {
   TempDir tmp;
   touch(tmp.path / "pwmchip0/export");
   SysfsPwmConfig c;
@@ -57,14 +57,14 @@ TEST_CASE("sysfs PWM: exports a missing channel and names the file it waited for
   CHECK(slurp(tmp.path / "pwmchip0/export") == "1\n");
 }
 
-TEST_CASE("sysfs PWM: a missing chip says to enable the overlay", "[sysfs]") {
+TEST_CASE("rig: sysfs PWM: a missing chip says to enable the overlay", "[sysfs]") {
   TempDir tmp;
   SysfsPwmConfig c;
   c.root = tmp.path;
   CHECK_THROWS_WITH(SysfsPwm(c), Catch::Contains("pwmchip0") && Catch::Contains("overlay"));
 }
 
-TEST_CASE("sysfs PWM: force_safe zeroes a channel left running by a dead process", "[sysfs]") {
+TEST_CASE("rig: sysfs PWM: force_safe zeroes a channel left running by a dead process", "[sysfs]") {
   TempDir tmp;
   make_exported_channel(tmp.path);
   SysfsPwmConfig c;

@@ -1,7 +1,7 @@
 add_executable(test_sim test_model.cpp test_task.cpp test_stress.cpp)
 target_link_libraries(test_sim PRIVATE pendulum::sim pendulum::sim_io Catch2::Catch2WithMain)
 target_compile_definitions(test_sim PRIVATE PENDULUM_TEST_DATA="${PENDULUM_TEST_DATA}")
-catch_discover_tests(test_sim TEST_PREFIX "sim: ")
+catch_discover_tests(test_sim)
 
 # The real binary, end to end: every reference file replayed one step at a time, and its output
 # compared with the reference file row by row (same columns, steps, actions; values within 1e-7).

@@ -47,7 +47,7 @@ double measured_period(const sim::Parameters& p, double theta0, int steps) {
 
 }  // namespace
 
-TEST_CASE("one step from every reference row matches the authors' LSODA solution to 1e-7") {
+TEST_CASE("sim: one step from every reference row matches the authors' LSODA solution to 1e-7") {
   for (const char* name : {"free_swing_10deg.csv", "frictionless_random.csv", "near_upright_zero.csv",
                            "random_hold4_12V.csv", "random_hold8_4.7V.csv"}) {
     const sim::Trajectory ref = load(name);
@@ -65,7 +65,7 @@ TEST_CASE("one step from every reference row matches the authors' LSODA solution
   }
 }
 
-TEST_CASE("small-angle oscillation has the pendulum's period") {
+TEST_CASE("sim: small-angle oscillation has the pendulum's period") {
   SECTION("cart held by its friction, pendulum friction off: 2 pi / omega") {
     sim::Parameters p;
     p.k_nu = 0.0;
@@ -79,7 +79,7 @@ TEST_CASE("small-angle oscillation has the pendulum's period") {
   }
 }
 
-TEST_CASE("energy: conserved without friction and action, dissipated with friction") {
+TEST_CASE("sim: energy: conserved without friction and action, dissipated with friction") {
   const sim::State start{0, 0, 2.0, 0};
   {
     const sim::Parameters p = frictionless();
@@ -109,7 +109,7 @@ TEST_CASE("energy: conserved without friction and action, dissipated with fricti
   }
 }
 
-TEST_CASE("dry friction holds a cart at rest when a = 0") {
+TEST_CASE("sim: dry friction holds a cart at rest when a = 0") {
   const sim::Simulator s(sim::Parameters{});
   SECTION("everything at rest stays exactly at rest") {
     sim::State x{0.1, 0, 0, 0};
@@ -127,7 +127,7 @@ TEST_CASE("dry friction holds a cart at rest when a = 0") {
   }
 }
 
-TEST_CASE("full throttle accelerates the cart toward k_U U with relaxation tau") {
+TEST_CASE("sim: full throttle accelerates the cart toward k_U U with relaxation tau") {
   const sim::Parameters p;
   const sim::Simulator s(p);
   sim::State x{};
@@ -137,7 +137,7 @@ TEST_CASE("full throttle accelerates the cart toward k_U U with relaxation tau")
   CHECK(x.xdot == Approx(v).epsilon(0.05));
 }
 
-TEST_CASE("basic model: one semi-implicit Euler step as the authors wrote it") {
+TEST_CASE("sim: basic model: one semi-implicit Euler step as the authors wrote it") {
   const sim::Parameters p = sim::basic_model_parameters();
   REQUIRE(p.U == 8.47);
   const sim::State s0{0.1, 0.2, 1.0, -0.5};
@@ -154,7 +154,7 @@ TEST_CASE("basic model: one semi-implicit Euler step as the authors wrote it") {
   CHECK(n.thetadot == Approx(thetadot).margin(1e-15));
 }
 
-TEST_CASE("theta is wrapped into -pi exclusive to pi inclusive") {
+TEST_CASE("sim: theta is wrapped into -pi exclusive to pi inclusive") {
   CHECK(sim::wrap_angle(M_PI) == M_PI);
   CHECK(sim::wrap_angle(-M_PI) == Approx(M_PI));
   CHECK(sim::wrap_angle(3 * M_PI / 2) == Approx(-M_PI / 2));
@@ -162,7 +162,7 @@ TEST_CASE("theta is wrapped into -pi exclusive to pi inclusive") {
   CHECK(sim::wrap_angle(0.25) == 0.25);
 }
 
-TEST_CASE("wrapping is exact for any finite angle, however large") {
+TEST_CASE("sim: wrapping is exact for any finite angle, however large") {
   for (double theta : {1e300, -1e300, 1e17, -3.5e15, 123456789.25, 7.0e22}) {
     const double w = sim::wrap_angle(theta);
     INFO(theta << " -> " << w);
@@ -175,7 +175,7 @@ TEST_CASE("wrapping is exact for any finite angle, however large") {
   CHECK(sim::wrap_angle(1e300) == sim::wrap_angle(1e300 + 0.0));
 }
 
-TEST_CASE("every invalid parameter is refused with an error naming it") {
+TEST_CASE("sim: every invalid parameter is refused with an error naming it") {
   for (const auto& name : sim::parameter_names()) {
     sim::Parameters p;
     sim::set_parameter(p, name, std::nan(""));
@@ -197,7 +197,7 @@ TEST_CASE("every invalid parameter is refused with an error naming it") {
   CHECK_THROWS(sim::Simulator(sim::Parameters{}).step(sim::State{0, std::nan(""), 0, 0}, 0.0));
 }
 
-TEST_CASE("trajectory files: round trip and clear errors") {
+TEST_CASE("sim: trajectory files: round trip and clear errors") {
   const sim::Trajectory ref = load("random_hold8_4.7V.csv");
   CHECK(ref.parameters.U == 4.7);
   CHECK(ref.states.size() == 401);

@@ -98,7 +98,7 @@ std::string describe(const std::vector<Case>& cases, const Worst& w) {
 
 }  // namespace
 
-TEST_CASE("stick-slip stress set: every component of every case within 1e-7 of LSODA") {
+TEST_CASE("sim: stick-slip stress set: every component of every case within 1e-7 of LSODA") {
   const std::vector<Case> cases = load_stress_set();
   REQUIRE(cases.size() >= 24000);
   double rhs_mean = 0.0;
@@ -115,7 +115,7 @@ TEST_CASE("stick-slip stress set: every component of every case within 1e-7 of L
 
 // The set must be hard: the former explicit integrator, which passes every reference file, fails
 // it. If a regenerated set stopped hitting the stick-slip switch, this would say so.
-TEST_CASE("stick-slip stress set: the former Dormand-Prince integrator does not pass it") {
+TEST_CASE("sim: stick-slip stress set: the former Dormand-Prince integrator does not pass it") {
   const std::vector<Case> cases = load_stress_set();
   const auto worst = replay(cases, sim::dormand_prince_tolerance(), nullptr);
   CHECK(worst[0].error > 1e-7);

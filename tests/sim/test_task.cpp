@@ -14,7 +14,7 @@ std::unique_ptr<sim::Environment> make_env(const sim::TaskConfig& task, double a
 }
 }  // namespace
 
-TEST_CASE("reward is (1 - cos theta)/2 - (x/x0)^2 with x clipped to the track") {
+TEST_CASE("sim: reward is (1 - cos theta)/2 - (x/x0)^2 with x clipped to the track") {
   const sim::TaskConfig c;
   CHECK(sim::reward(c, 0.0, 1.0) == 0.0);
   CHECK(sim::reward(c, 0.0, -1.0) == 1.0);
@@ -24,7 +24,7 @@ TEST_CASE("reward is (1 - cos theta)/2 - (x/x0)^2 with x clipped to the track") 
   CHECK(sim::reward(c, 0.1, 0.3) == Approx((1 - 0.3 - 5 * 0.01) / 2));
 }
 
-TEST_CASE("termination: track limit with its penalty, thetadot limit, time limit") {
+TEST_CASE("sim: termination: track limit with its penalty, thetadot limit, time limit") {
   sim::TaskConfig c;
   auto out = sim::evaluate(c, sim::State{0.37, 0, M_PI, 0}, 10);
   CHECK(out.terminated);
@@ -40,7 +40,7 @@ TEST_CASE("termination: track limit with its penalty, thetadot limit, time limit
   CHECK(sim::evaluate(c, sim::State{0.0, 0, 0, 0}, 800).truncated);
 }
 
-TEST_CASE("an episode runs to 800 steps or leaves the track") {
+TEST_CASE("sim: an episode runs to 800 steps or leaves the track") {
   auto env = make_env(sim::TaskConfig{}, 0.0, 1);
   env->reset();
   int steps = 0;
@@ -63,7 +63,7 @@ TEST_CASE("an episode runs to 800 steps or leaves the track") {
   CHECK(steps == 800);
 }
 
-TEST_CASE("reset modes") {
+TEST_CASE("sim: reset modes") {
   sim::TaskConfig c;
   sim::TaskRandom r(3);
   CHECK(r.initial_state(c) == sim::State{});
@@ -86,7 +86,7 @@ TEST_CASE("reset modes") {
   CHECK_THROWS_WITH(sim::parse_reset_mode("upright"), Catch::Contains("upright"));
 }
 
-TEST_CASE("noise is seeded: same seed same trajectory, different seeds differ") {
+TEST_CASE("sim: noise is seeded: same seed same trajectory, different seeds differ") {
   sim::TaskConfig c;
   c.measurement_noise_sigma_theta = 0.0175;
   auto run = [&](std::uint64_t seed) {
@@ -105,7 +105,7 @@ TEST_CASE("noise is seeded: same seed same trajectory, different seeds differ") 
   CHECK(run(5) != run(6));
 }
 
-TEST_CASE("measurement noise: observation only, scaled as paper §2") {
+TEST_CASE("sim: measurement noise: observation only, scaled as paper §2") {
   sim::TaskConfig c;
   c.measurement_noise_sigma_theta = 0.01;
   sim::TaskRandom r(11);
@@ -126,7 +126,7 @@ TEST_CASE("measurement noise: observation only, scaled as paper §2") {
   CHECK(r.observe(c, s, 0.05) == sim::observe_exact(s));
 }
 
-TEST_CASE("invalid task settings are refused by name") {
+TEST_CASE("sim: invalid task settings are refused by name") {
   sim::TaskConfig c;
   c.x_max = 0;
   CHECK_THROWS_WITH(sim::validate(c), Catch::Contains("'x_max'"));

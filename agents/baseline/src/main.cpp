@@ -15,7 +15,7 @@
 #include "pendulum/base/files.hpp"
 #include "pendulum/baseline/run.hpp"
 #include "pendulum/experiment/run_folder.hpp"
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/experiment/run_folder.hpp"
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 
 namespace pendulum::dqn {
 namespace fs = std::filesystem;

@@ -17,7 +17,7 @@
 #include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/dqn/trainer.hpp"
 #include "pendulum/experiment/run_folder.hpp"
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 
 namespace fs = std::filesystem;
 using namespace pendulum;

@@ -22,7 +22,7 @@
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/experiment/run_folder.hpp"
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 #include "pendulum/qlearn/agent.hpp"
 #include "pendulum/qlearn/checkpoint.hpp"
 #include "pendulum/qlearn/config.hpp"

@@ -25,7 +25,7 @@ class Plant {
   virtual PlantStep step(int action_index) = 0;        // 0 = -U, 1 = 0, 2 = +U
 };
 
-// The in-process twin: sim::Simulator plus the seeded action noise of paper.md §2.
+// The in-process twin: sim::Simulator plus the seeded action noise of docs/task.md.
 class TwinPlant final : public Plant {
  public:
   TwinPlant(const Parameters& p, double action_noise_percent, std::uint64_t seed,

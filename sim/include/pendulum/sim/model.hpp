@@ -1,5 +1,5 @@
 #pragma once
-// The right-hand side of paper.md §1 and its integrators. No I/O, no allocation.
+// The right-hand side of docs/model.md and its integrators. No I/O, no allocation.
 #include "pendulum/sim/parameters.hpp"
 #include "pendulum/sim/state.hpp"
 
@@ -42,7 +42,7 @@ struct StepStats {
 };
 
 // Advances one dt with the voltage held (zero-order hold). `force_noise` multiplies |F| and is
-// added to F (action noise, paper.md §2: pass sigma/100 * N(0,1), constant over the step).
+// added to F (action noise, docs/task.md: pass sigma/100 * N(0,1), constant over the step).
 // The full model is integrated adaptively (IntegratorTolerance); the basic model takes one
 // semi-implicit Euler step.
 class Simulator {

@@ -1,5 +1,5 @@
 #pragma once
-// Physical parameters of the cart-pendulum (paper.md §1). Defaults are the authors' values.
+// Physical parameters of the cart-pendulum (docs/model.md). Defaults are the authors' values.
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,7 +29,7 @@ struct Parameters {
   double length() const { return g / (omega * omega); }
 };
 
-// The idealised model of paper.md §1 (last paragraph): no friction, U = 8.47 V, semi-implicit Euler.
+// The idealised model of docs/model.md (the basic model): no friction, U = 8.47 V, semi-implicit Euler.
 Parameters basic_model_parameters();
 
 // Throws std::invalid_argument naming the first bad parameter (non-positive dt, length or mass,

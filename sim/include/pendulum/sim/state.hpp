@@ -17,7 +17,7 @@ struct StateRate {
   double xdot, xddot, thetadot, thetaddot;
 };
 
-// What agents see (paper.md §2): (x, xdot, cos theta, sin theta, thetadot).
+// What agents see (docs/task.md): (x, xdot, cos theta, sin theta, thetadot).
 using Observation = std::array<double, 5>;
 inline constexpr int kObservationSize = 5;
 inline constexpr int kActionCount = 3;  // index 0 = -U, 1 = 0 V, 2 = +U (as the authors' code)

@@ -1,5 +1,5 @@
 #pragma once
-// The swing-up task of paper.md §2: reward, termination, resets, measurement noise. It is separate
+// The swing-up task of docs/task.md: reward, termination, resets, measurement noise. It is separate
 // from the physics because the real rig poses the same task.
 #include <cmath>
 #include <cstdint>
@@ -32,7 +32,7 @@ struct TaskConfig {
   double thetadot_limit = 100.0;
   ResetMode reset_mode = ResetMode::experimental;
   State start_state{};                        // for ResetMode::explicit_state
-  double measurement_noise_sigma_theta = 0.0; // rad; paper.md §2 scaling for the other components
+  double measurement_noise_sigma_theta = 0.0; // rad; docs/task.md scaling for the other components
 };
 void validate(const TaskConfig& c);  // throws std::invalid_argument naming the field
 

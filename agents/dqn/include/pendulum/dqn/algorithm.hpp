@@ -21,7 +21,7 @@ struct Counters {
   std::int64_t episodes = 0;
   std::int64_t steps_since_training = 0;
   std::int64_t evaluations = 0;
-  double wall_s = 0.0;  // at the last checkpoint (the trainer adds this session's time)
+  double wall_s = 0.0;  // at the last checkpoint (the trainer adds the time of this process)
   double cpu_s = 0.0;
   double best_score = -std::numeric_limits<double>::infinity();
   std::int64_t best_step = -1;

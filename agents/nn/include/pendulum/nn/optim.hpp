@@ -1,6 +1,6 @@
 #pragma once
 // Loss, gradient clipping and Adam, each with exactly PyTorch's arithmetic (the authors' SB3 stack),
-// so that the hyperparameters of paper.md §4 mean the same thing here.
+// so that the hyperparameters of docs/paper-agents.md mean the same thing here.
 #include <cstdint>
 
 #include "pendulum/nn/mlp.hpp"

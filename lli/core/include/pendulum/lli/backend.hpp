@@ -60,7 +60,7 @@ struct BackendInfo {
   bool lockstep = false;         // can advance exactly one dt per request (the twin only)
   bool arbitrary_reset = false;  // reset to any state (twin); the rig: only ResetRequest::from_rest
   std::optional<sim::Parameters> model;  // the simulated model (twin only)
-  double action_noise_percent = 0.0;     // twin: paper.md §2 action noise
+  double action_noise_percent = 0.0;     // twin: docs/task.md action noise
   double action_delay_s = 0.0;           // twin: a written voltage reaches the plant this much later
 };
 

@@ -24,7 +24,7 @@ struct TwinConfig {
 // max_voltage}; unknown keys are refused.
 TwinConfig read_twin_config(ConfigSection section);
 
-// Reads a `model:`-style section (paper.md §1 names, `kind: full|basic`), validated.
+// Reads a `model:`-style section (docs/model.md names, `kind: full|basic`), validated.
 sim::Parameters read_model(ConfigSection section);
 
 class TwinBackend final : public Backend {

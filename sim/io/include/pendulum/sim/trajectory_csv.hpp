@@ -1,5 +1,5 @@
 #pragma once
-// The trajectory file format of ../shared/reference/sim (and of pendulum-sim's output):
+// The trajectory file format of tests/data/reference/sim (and of pendulum-sim's output):
 //   # dt=0.05 M_cart=0.5 ... dry_sharpness=1000.0
 //   step,action,x,xdot,theta,thetadot
 // Row 0 is the start state; row k is the state after holding row k's action (-1, 0, +1 times U)

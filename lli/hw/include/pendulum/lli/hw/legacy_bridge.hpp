@@ -1,5 +1,5 @@
 #pragma once
-// Compatibility with the original pendule_pi clients (paper.md §6), off by default: a PUB socket
+// Compatibility with the original pendule_pi clients (docs/pendule_pi.md), off by default: a PUB socket
 // sending the ASCII state "t x theta xdot thetadot" every period (port 10001) and a conflated
 // SUB socket receiving an ASCII PWM integer in ±255 (port 10002), both bound by the server as
 // in the original. Unlike the original, a malformed command is counted and ignored instead of

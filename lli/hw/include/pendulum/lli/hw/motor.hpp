@@ -1,6 +1,6 @@
 #pragma once
 // The motor driver: a PWM magnitude, a direction pin and an enable line. The model's voltage U
-// maps to PWM as U = PWM/255 * supply (paper.md §6); the original rig adds a dead-zone offset to
+// maps to PWM as U = PWM/255 * supply (docs/pendule_pi.md); the original rig adds a dead-zone offset to
 // every non-zero command so the motor starts moving at small commands. Safety order, always:
 // enable low first, then the PWM to zero.
 #include "pendulum/lli/hw/io.hpp"

@@ -1,4 +1,4 @@
-#include "pendulum/experiment/session.hpp"
+#include "pendulum/experiment/run_log.hpp"
 
 #include <fmt/format.h>
 #include <sys/resource.h>
