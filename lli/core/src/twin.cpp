@@ -8,28 +8,6 @@
 
 namespace pendulum::lli {
 
-sim::Parameters read_model(ConfigSection section) {
-  sim::Parameters p;
-  if (section.has("kind")) {
-    const auto kind = section.get<std::string>("kind", "full");
-    try {
-      p = kind == "basic" ? sim::basic_model_parameters() : sim::Parameters{};
-      p.model = sim::parse_model_kind(kind);
-    } catch (const std::invalid_argument& e) {
-      section.fail("kind", e.what());
-    }
-  }
-  for (const auto& name : sim::parameter_names())
-    sim::set_parameter(p, name, section.get<double>(name, sim::get_parameter(p, name)));
-  section.finish();
-  try {
-    sim::validate(p);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(section.file() + ": " + e.what() + " (in section '" + section.path() + "')");
-  }
-  return p;
-}
-
 TwinConfig read_twin_config(ConfigSection section) {
   TwinConfig c;
   c.model = read_model(section.child("model"));

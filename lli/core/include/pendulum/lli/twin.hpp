@@ -7,6 +7,7 @@
 #include <random>
 
 #include "pendulum/lli/backend.hpp"
+#include "pendulum/base/model_config.hpp"
 #include "pendulum/lli/config.hpp"
 #include "pendulum/sim/environment.hpp"
 
@@ -24,8 +25,9 @@ struct TwinConfig {
 // max_voltage}; unknown keys are refused.
 TwinConfig read_twin_config(ConfigSection section);
 
-// Reads a `model:`-style section (docs/model.md names, `kind: full|basic`), validated.
-sim::Parameters read_model(ConfigSection section);
+// A `model:`-style section (docs/model.md names, `kind: full|basic`), validated: the same reader
+// as the agents'.
+using base::read_model;
 
 class TwinBackend final : public Backend {
  public:
