@@ -57,6 +57,7 @@ if(TARGET pendulum_lli_rig AND TARGET pendulum-lli)
   add_test(NAME "rig: a pendule_pi Python client through the legacy ports"
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/legacy_client.py
       $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT}/config/lli-rig-sim.yaml)
-  set_tests_properties("rig: a pendule_pi Python client through the legacy ports" PROPERTIES TIMEOUT 120
+  # Real time on the simulated rig: run alone, it failed under a parallel ctest on the loaded machine.
+  set_tests_properties("rig: a pendule_pi Python client through the legacy ports" PROPERTIES TIMEOUT 120 RUN_SERIAL ON
     ENVIRONMENT "PYTHONPATH=${PENDULUM_PYTHON_PROTO_DIR}:${PENDULUM_SOURCE_ROOT}/proto/python")
 endif()
