@@ -102,7 +102,11 @@ TEST_CASE("rig: the daemon serves while the rig homes and re-homes, the Reset is
   std::int64_t now = 0;
   std::string telemetry;
 
-  // Start-up homing: observers are served at once between ticks, and see it in the flags.
+  // Start-up homing: observers are served at once between ticks, and see it in the flags,
+  // already before the first tick (a client that waits for the homing to end polls at once).
+  const auto before_first_tick = a.observe(now);
+  REQUIRE(before_first_tick.has_observation());
+  CHECK(before_first_tick.observation().flags().resetting());
   d.tick(now += kDt, 1);
   REQUIRE(d.take_telemetry(telemetry));
   v1::Envelope t;

@@ -91,9 +91,10 @@ Daemon::Daemon(const DaemonConfig& config, std::unique_ptr<Backend> backend)
     // clients are served; in lockstep it runs to its end now, in plant time.
     spdlog::info("the {} backend starts with: {}", info_.kind, phase);
     resetting_ = true;
+    last_.flags.resetting = true;  // what observers see until the first tick publishes
     if (config_.mode == Mode::lockstep) {
       const bool finished = run_reset_now();
-      resetting_ = false;
+      resetting_ = last_.flags.resetting = false;
       if (!finished) throw std::runtime_error("the " + info_.kind + " backend did not finish starting");
       if (backend_->state() == BackendState::fault)
         throw std::runtime_error("the " + info_.kind + " backend did not start: " +
