@@ -11,12 +11,4 @@ source "$root/scripts/bootstrap.sh"
 cd "${PENDULUM_BUILD_DIR:-$root/build}"
 ctest --output-on-failure -j"$(nproc)" --timeout 600 "$@"
 
-# After the normal run: the daemon's tests again under ASan + UBSan (a reduced set of
-# targets, see scripts/sanitizers.sh), then a bounded fuzz run that fails on any finding.
-# PENDULUM_SANITIZERS=0 / PENDULUM_FUZZ_SECONDS=0 skip them (e.g. when iterating on one test).
-if [ "${PENDULUM_SANITIZERS:-1}" != 0 ]; then
-  "$root/scripts/sanitizers.sh"
-fi
-if [ "${PENDULUM_FUZZ_SECONDS:-60}" != 0 ]; then
-  "$root/scripts/fuzz.sh" "${PENDULUM_FUZZ_SECONDS:-60}"
-fi
+# The sanitizer and fuzz runs are slower than CI allows: scripts/deep-checks.sh runs them.

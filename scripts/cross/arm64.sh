@@ -98,10 +98,6 @@ fi
 [ "$mode" = test ] || exit 0
 
 # --- the whole suite under emulation ----------------------------------------------------------
-if [ "${PENDULUM_SANITIZERS:-1}" != 0 ] || [ "${PENDULUM_FUZZ_SECONDS:-60}" != 0 ]; then
-  say "sanitizers and the fuzz run are host checks (ASan and libFuzzer do not run under qemu user"
-  say "mode); the native ./scripts/test.sh runs them"
-fi
 # A throwaway Debian 12 arm64 root for the package's install test (tests/package), kept in the
 # build folder: made once (a few minutes: download, then debootstrap's second stage under qemu).
 if [ "$(id -u)" -eq 0 ] && [ ! -f "$build/pi-root/.complete" ]; then
