@@ -42,7 +42,7 @@ TEST_CASE("rig: simulated rig: decoded encoder counts follow the physics", "[sim
   motor.enable();
   motor.apply(6.0);
   for (int k = 1; k <= 100; ++k) {  // 2 s of pushing the cart right, 20 ms per "tick"
-    rig.sleep_until_ns(k * 20'000'000LL);
+    rig.sleep_until(k * 20'000'000LL);
     cart.poll();
     pend.poll();
   }
@@ -67,7 +67,7 @@ TEST_CASE("rig: simulated rig: a pendulum spun at 50 rad/s (20 edges per ms) dec
   SimRig rig(c);
   Encoder pend(rig.pendulum_encoder());
   for (int k = 1; k <= 50; ++k) {
-    rig.sleep_until_ns(k * 20'000'000LL);
+    rig.sleep_until(k * 20'000'000LL);
     pend.poll();
   }
   const EncoderReading r = pend.read();
@@ -83,7 +83,7 @@ TEST_CASE("rig: simulated rig: lost edges are noticed by the decoder", "[simrig]
   SimRig rig(c);
   Encoder pend(rig.pendulum_encoder());
   rig.drop_next_edges(true, 1);
-  rig.sleep_until_ns(100'000'000LL);
+  rig.sleep_until(100'000'000LL);
   pend.poll();
   CHECK(pend.read().redundant >= 1);
   CHECK_FALSE(pend.read().healthy());
@@ -97,7 +97,7 @@ TEST_CASE("rig: simulated rig: switches close at their positions - the end stop 
   CHECK_FALSE(rig.right_switch().read());
   motor.enable();
   motor.apply(12.0);
-  rig.sleep_until_ns(2'000'000'000LL);
+  rig.sleep_until(2'000'000'000LL);
   CHECK(rig.right_switch().read());
   CHECK_FALSE(rig.left_switch().read());
   CHECK(rig.true_state().x == Approx(c.end_stop));

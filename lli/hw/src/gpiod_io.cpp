@@ -8,7 +8,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "pendulum/lli/hw/clock.hpp"
+#include "pendulum/lli/clock.hpp"
 
 namespace pendulum::lli::hw {
 namespace {

@@ -176,7 +176,7 @@ Sample RigBackend::read(const Tick& tick) noexcept {
   std::int64_t t_ns = entered;
   if (hw_.simulated) {
     // The simulated rig's physics follows the daemon's ticks, period by period.
-    hw_.simulated->sleep_until_ns(hw_.simulated->now_ns() +
+    hw_.simulated->sleep_until(hw_.simulated->now_ns() +
                                   static_cast<std::int64_t>(tick.periods) * seconds_to_ns(config_.dt));
     t_ns = hw_.simulated->now_ns();
   } else {
@@ -486,7 +486,7 @@ void RigBackend::start_threads() {
     std::int64_t next = clock.now_ns();
     while (watchdog_running_.load()) {
       next += 10'000'000;
-      clock.sleep_until_ns(next);
+      clock.sleep_until(next);
       check_motor_watchdog(hw_.clock->now_ns());
     }
   });

@@ -131,10 +131,13 @@ void SimRig::substep() {
   pendulum_.move_to(pendulum_count_of(theta_unwrapped_), t0, physics_ns_);
 }
 
-void SimRig::sleep_until_ns(std::int64_t t_ns) {
+bool SimRig::sleep_until(std::int64_t t_ns) {
   while (physics_ns_ + substep_ns_ <= t_ns) substep();
   if (t_ns > now_ns_) now_ns_ = t_ns;
-  if (config_.pace_wall_clock) wall_.sleep_until_ns(wall_origin_ns_ + now_ns_);
+  if (config_.pace_wall_clock)
+    while (!wall_.sleep_until(wall_origin_ns_ + now_ns_)) {
+    }  // a signal: the physics has advanced already, so finish the pacing
+  return true;
 }
 
 void SimRig::set_state(const sim::State& s) {

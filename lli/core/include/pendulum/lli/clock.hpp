@@ -4,11 +4,17 @@
 
 namespace pendulum::lli {
 
+inline constexpr std::int64_t kNsPerS = 1'000'000'000;
+inline constexpr std::int64_t seconds_to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
+
+// The loop only ever asks "what time is it" and "wake me at t": the simulated rig stands in for
+// the clock and advances its physics instead of sleeping, and tests drive time by hand.
 class Clock {
  public:
   virtual ~Clock() = default;
   virtual std::int64_t now_ns() = 0;
-  // Sleeps until the absolute time `deadline_ns`; returns false if interrupted (a signal).
+  // Sleeps until the absolute time `deadline_ns` (monotonic, arbitrary origin); returns false if
+  // interrupted by a signal before it.
   virtual bool sleep_until(std::int64_t deadline_ns) = 0;
 };
 

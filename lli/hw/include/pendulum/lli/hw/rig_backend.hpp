@@ -23,7 +23,7 @@
 #include "pendulum/lli/backend.hpp"
 #include "pendulum/lli/config.hpp"
 #include "pendulum/lli/hw/butterworth.hpp"
-#include "pendulum/lli/hw/clock.hpp"
+#include "pendulum/lli/clock.hpp"
 #include "pendulum/lli/hw/homing.hpp"
 #include "pendulum/lli/hw/io.hpp"
 #include "pendulum/lli/hw/legacy_bridge.hpp"

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "pendulum/lli/hw/clock.hpp"
+#include "pendulum/lli/clock.hpp"
 #include "pendulum/lli/hw/io.hpp"
 #include "pendulum/lli/hw/motor.hpp"
 #include "pendulum/sim/model.hpp"
@@ -39,7 +39,7 @@ class SimRig final : public Clock {
 
   // Clock: the physics follows.
   std::int64_t now_ns() override { return now_ns_; }
-  void sleep_until_ns(std::int64_t t_ns) override;
+  bool sleep_until(std::int64_t t_ns) override;
 
   DigitalOut& enable() { return enable_; }
   DigitalOut& direction() { return direction_; }
