@@ -41,7 +41,7 @@ struct HeldRhs {
   Vec operator()(const Vec& y) const {
     double f = M * (-y[1] * inv_tau - dry * dry_tanh(sharp * y[1]) + drive);
     if (noise != 0.0) f += noise * std::fabs(f);
-    const double sn = std::sin(y[2]), cs = std::cos(y[2]);
+    const auto [sn, cs] = sin_cos(y[2]);
     const double xddot = (f + ml * y[3] * y[3] * sn + mg * sn * cs) / (M + m * sn * sn);
     return {y[1], xddot, y[3], -omega2 * sn - xddot * inv_l * cs - k_nu * y[3]};
   }
@@ -60,7 +60,7 @@ struct HeldRhs {
       df *= 1.0 + std::copysign(noise, f);
       f += noise * std::fabs(f);
     }
-    const double sn = std::sin(y[2]), cs = std::cos(y[2]);
+    const auto [sn, cs] = sin_cos(y[2]);
     const double den = M + m * sn * sn;
     const double xddot = (f + ml * y[3] * y[3] * sn + mg * sn * cs) / den;
     J.vv = df / den;
@@ -77,7 +77,7 @@ struct HeldRhs {
 // hand, which leaves a 2x2 system in (k_xdot, k_thetadot), inverted once per sub-step.
 class StageSolver {
  public:
-  StageSolver(const HeldRhs::Jacobian& J, double g) : g_(g), inv_g_(1.0 / g), vt_(J.vt), ot_(J.ot) {
+  StageSolver(const HeldRhs::Jacobian& J, double g) : inv_g_(1.0 / g), vt_(J.vt), ot_(J.ot) {
     const double a = g - J.vv, b = -(J.vo + J.vt * inv_g_), c = -J.ov, d = g - J.oo - J.ot * inv_g_;
     const double inv_det = 1.0 / (a * d - b * c);
     i00_ = d * inv_det;
@@ -92,7 +92,7 @@ class StageSolver {
   }
 
  private:
-  double g_, inv_g_, vt_, ot_, i00_, i01_, i10_, i11_;
+  double inv_g_, vt_, ot_, i00_, i01_, i10_, i11_;
 };
 
 // RODAS4 (Hairer & Wanner, Solving ODEs II, and their rodas.f, METH = 1): six stages, order 4,
@@ -110,10 +110,16 @@ constexpr double c21 = -5.6688, c31 = -2.430093356833875, c32 = -0.2063599157091
                  c63 = -31.52159432874371, c64 = 16.31930543123136, c65 = -6.058818238834054;
 }  // namespace rodas
 // The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
-constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt
+constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt (inside the band)
+constexpr double kFirstFractionOutside = 0.5;  // ... outside it, for the 8th-order method
 constexpr double kBandEdge = 19.5;       // |sharpness * xdot| beyond which dry_tanh is exactly +-1
 constexpr double kBandLanding = 12.0;    // an explicit sub-step stopped at the edge ends here
 constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many tanh widths
+// The 8th-order explicit sub-steps are long enough to reach deep into the band without crossing
+// zero, where tanh is no longer +-1 and the explicit error estimate misses its curvature: such a
+// sub-step (a stage or the end below this, as a fraction of the landing level) is an event too.
+constexpr double kExplicitFloor = 0.66;
+constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
 namespace dopri {
@@ -130,16 +136,46 @@ constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
 }  // namespace dopri
 
+// Dormand-Prince 8(5,3) (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed., II.10, and their dop853.f):
+// 12 stages plus the FSAL evaluation at the end point, order 8, error estimated from the embedded 5th-
+// and 3rd-order solutions as dop853 does. The values are the published tableau rounded to double.
+namespace dop853 {
+constexpr int kStages = 12;
+constexpr double a[kStages][kStages] = {
+    {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.05260015195876773, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.0197250569845379, 0.0591751709536137, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.02958758547680685, 0.0, 0.08876275643042054, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.2413651341592667, 0.0, -0.8845494793282861, 0.924834003261792, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.037037037037037035, 0.0, 0.0, 0.17082860872947386, 0.12546768756682242, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.037109375, 0.0, 0.0, 0.17025221101954405, 0.06021653898045596, -0.017578125, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.03709200011850479, 0.0, 0.0, 0.17038392571223998, 0.10726203044637328, -0.015319437748624402, 0.008273789163814023, 0.0, 0.0, 0.0, 0.0, 0.0},
+    {0.6241109587160757, 0.0, 0.0, -3.3608926294469414, -0.868219346841726, 27.59209969944671, 20.154067550477894, -43.48988418106996, 0.0, 0.0, 0.0, 0.0},
+    {0.47766253643826434, 0.0, 0.0, -2.4881146199716677, -0.590290826836843, 21.230051448181193, 15.279233632882423, -33.28821096898486, -0.020331201708508627, 0.0, 0.0, 0.0},
+    {-0.9371424300859873, 0.0, 0.0, 5.186372428844064, 1.0914373489967295, -8.149787010746927, -18.52006565999696, 22.739487099350505, 2.4936055526796523, -3.0467644718982196, 0.0, 0.0},
+    {2.273310147516538, 0.0, 0.0, -10.53449546673725, -2.0008720582248625, -17.9589318631188, 27.94888452941996, -2.8589982771350235, -8.87285693353063, 12.360567175794303, 0.6433927460157636, 0.0},
+};
+constexpr double b[kStages] = {0.054293734116568765, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, 0.3111643669578199, -0.1521609496625161, 0.20136540080403034, 0.04471061572777259};
+constexpr double e5[kStages + 1] = {0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.2251564463762044, -0.4957589496572502, 1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571, -0.022355307863886294, 0.0};
+constexpr double e3[kStages + 1] = {-0.18980075407240762, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, -0.4226823213237919, -0.1521609496625161, 0.20136540080403034, 0.02265179219836082, 0.0};
+}  // namespace dop853
+
 }  // namespace
 
 std::string_view to_string(Integrator method) {
-  return method == Integrator::switched ? "switched" : "dormand-prince";
+  switch (method) {
+    case Integrator::switched: return "switched";
+    case Integrator::switched_dopri5: return "switched-dopri5";
+    case Integrator::dormand_prince: return "dormand-prince";
+  }
+  return "?";
 }
 
 Integrator parse_integrator(std::string_view name) {
-  if (name == "switched") return Integrator::switched;
-  if (name == "dormand-prince") return Integrator::dormand_prince;
-  throw std::invalid_argument("integrator '" + std::string(name) + "': expected switched or dormand-prince");
+  for (Integrator m : {Integrator::switched, Integrator::switched_dopri5, Integrator::dormand_prince})
+    if (name == to_string(m)) return m;
+  throw std::invalid_argument("integrator '" + std::string(name) +
+                              "': expected switched, switched-dopri5 or dormand-prince");
 }
 
 double cart_force(const Parameters& p, double xdot, double voltage) {
@@ -147,7 +183,7 @@ double cart_force(const Parameters& p, double xdot, double voltage) {
 }
 
 StateRate rate(const Parameters& p, const State& s, double force) {
-  const double sn = std::sin(s.theta), cs = std::cos(s.theta);
+  const auto [sn, cs] = sin_cos(s.theta);
   const double l = p.length();
   const double xddot = (force + p.m_pole * l * s.thetadot * s.thetadot * sn + p.m_pole * p.g * sn * cs) /
                        (p.M_cart + p.m_pole * sn * sn);
@@ -155,7 +191,7 @@ StateRate rate(const Parameters& p, const State& s, double force) {
   return {s.xdot, xddot, s.thetadot, thetaddot};
 }
 
-Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_(tol), length_(p.length()) {
+Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_(tol), basic_(p) {
   validate(p_);
   if (!(tol_.abs > 0.0) || !(tol_.rel >= 0.0) || !std::isfinite(tol_.abs + tol_.rel))
     throw std::invalid_argument("integrator tolerance must be positive");
@@ -167,8 +203,8 @@ State Simulator::step(const State& s, double voltage, double force_noise, StepSt
   if (!std::isfinite(s.x + s.xdot + s.theta + s.thetadot + voltage + force_noise))
     throw std::invalid_argument("Simulator::step: state, voltage and noise must be finite");
   State next = p_.model == ModelKind::basic      ? step_basic(s, voltage, force_noise)
-               : tol_.method == Integrator::switched ? step_switched(s, voltage, force_noise, stats)
-                                                   : step_dormand_prince(s, voltage, force_noise, stats);
+               : tol_.method == Integrator::dormand_prince ? step_dormand_prince(s, voltage, force_noise, stats)
+                                                         : step_switched(s, voltage, force_noise, stats);
   next.theta = wrap_angle(next.theta);
   return next;
 }
@@ -176,20 +212,7 @@ State Simulator::step(const State& s, double voltage, double force_noise, StepSt
 // The idealised model of Fig. 4a/b, exactly as the authors integrated it: one semi-implicit
 // Euler step per dt, both accelerations from the state at the start of the step.
 State Simulator::step_basic(const State& s, double voltage, double force_noise) const {
-  // rate() written out with the pendulum length cached (one division fewer; same expressions, so
-  // the same bits as rate()).
-  const double dt = p_.dt, l = length_;
-  const double force = force_of(p_, s.xdot, voltage, force_noise);
-  const double sn = std::sin(s.theta), cs = std::cos(s.theta);
-  const double xddot = (force + p_.m_pole * l * s.thetadot * s.thetadot * sn + p_.m_pole * p_.g * sn * cs) /
-                       (p_.M_cart + p_.m_pole * sn * sn);
-  const double thetaddot = -p_.omega * p_.omega * sn - (xddot / l) * cs - p_.k_nu * s.thetadot;
-  State n = s;
-  n.xdot += dt * xddot;
-  n.x += dt * n.xdot;
-  n.thetadot += dt * thetaddot;
-  n.theta += dt * n.thetadot;
-  return n;
+  return basic_(s, sin_cos(s.theta), force_of(p_, s.xdot, voltage, force_noise));
 }
 
 // Why an adaptive explicit Dormand-Prince 5(4) rather than fixed-step RK4 or an implicit method:
@@ -292,9 +315,14 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   bool band = in_band(y[1]);
   Vec f0 = band ? rhs(y, J) : rhs(y);
   int evaluations = 1, accepted = 0, rejected = 0;
-  double h = T * kFirstFraction;
+  // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
+  // its rules, kept for before/after comparisons.
+  const bool eighth = tol_.method == Integrator::switched;
+  double h = T * (eighth && !band ? kFirstFractionOutside : kFirstFraction);
   double t = 0.0;
-  bool rejected_last = false, band_previous = band;
+  // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
+  // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
+  bool rejected_last = false, band_previous = eighth ? false : band;
   constexpr int kMaxSubsteps = 100000;
 
   while (t < T) {
@@ -340,6 +368,44 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         yn[i] = u[i] + k6[i];
         const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
         err = std::max(err, std::fabs(k6[i]) / scale);
+      }
+    } else if (eighth) {
+      using namespace dop853;
+      exponent = 0.125;
+      Vec K[kStages];
+      K[0] = f0;
+      const double v = y[1], floor = kExplicitFloor * landing;
+      const auto event = [&](double w) { return has_band && (w * v <= 0.0 || std::fabs(w) < floor); };
+      for (int st = 1; st < kStages; ++st) {
+        Vec u;
+        for (int i = 0; i < 4; ++i) {
+          double sum = 0.0;
+          for (int j = 0; j < st; ++j) sum += a[st][j] * K[j][i];
+          u[i] = y[i] + h * sum;
+        }
+        crossed = crossed || event(u[1]);
+        K[st] = rhs(u);
+      }
+      for (int i = 0; i < 4; ++i) {
+        double sum = 0.0;
+        for (int j = 0; j < kStages; ++j) sum += b[j] * K[j][i];
+        yn[i] = y[i] + h * sum;
+      }
+      crossed = crossed || event(yn[1]);
+      fn = rhs(yn);
+      evaluations += kStages;
+      for (int i = 0; i < 4; ++i) {
+        double s5 = e5[kStages] * fn[i], s3 = e3[kStages] * fn[i];
+        for (int j = 0; j < kStages; ++j) {
+          s5 += e5[j] * K[j][i];
+          s3 += e3[j] * K[j][i];
+        }
+        // dop853's estimate, per component: the 5th-order error, damped where the 3rd-order one
+        // shows it is not yet asymptotic.
+        const double d = std::sqrt(s5 * s5 + 0.01 * s3 * s3);
+        const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
+        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+        err = std::max(err, e / scale);
       }
     } else {
       using namespace dopri;
@@ -388,7 +454,9 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       } else {
         f0 = fn;  // FSAL
       }
-      const double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2, 5.0) : 0.2;
+      const double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
+                                                                 eighth && !was_band ? kGrowMax8 : 5.0)
+                                           : 0.2;
       h *= rejected_last ? std::min(1.0, grow) : grow;
       rejected_last = false;
     } else {

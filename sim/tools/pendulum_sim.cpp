@@ -180,14 +180,14 @@ int main(int argc, char** argv) {
   std::string integrator = "switched";
   for (auto* sub : {roll, rep})
     sub->add_option("--integrator", integrator,
-                    "full model: switched (default) | dormand-prince (the former integrator, for comparison)")
+                    "full model: switched (default) | switched-dopri5 | dormand-prince (the earlier "
+                    "integrators, for comparison; sim/README.md)")
         ->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
   try {
     const sim::Integrator method = sim::parse_integrator(integrator);
-    const sim::IntegratorTolerance tol =
-        method == sim::Integrator::switched ? sim::IntegratorTolerance{} : sim::dormand_prince_tolerance();
+    const sim::IntegratorTolerance tol{sim::IntegratorTolerance{}.abs, 0.0, method};
     if (*roll) return rollout(model, sets, start, steps, policy, actions, seed, out, tol);
     return replay(ref_path, one_step, rep_out, tolerance, tol);
   } catch (const std::exception& e) {

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -173,6 +174,30 @@ TEST_CASE("sim: wrapping is exact for any finite angle, however large") {
     CHECK((w == f || w == f - 2 * M_PI || w == f + 2 * M_PI));
   }
   CHECK(sim::wrap_angle(1e300) == sim::wrap_angle(1e300 + 0.0));
+}
+
+TEST_CASE("sim: sin_cos is within 2 ulp of std::sin and std::cos at every angle") {
+  // Dense over the angles the model sees (a few turns, quadrant edges included), then beyond.
+  double worst = 0.0;
+  for (long i = -2000000; i <= 2000000; ++i) {
+    const double theta = i * 1e-5 * M_PI;  // +-20 pi, every multiple of pi/2 among them
+    const sim::SinCos t = sim::sin_cos(theta);
+    worst = std::max({worst, std::fabs(t.sin - std::sin(theta)), std::fabs(t.cos - std::cos(theta))});
+  }
+  INFO("largest difference " << worst);
+  CHECK(worst <= 4.5e-16);
+  for (double theta : {64.0, -100.0, 1e6, 1e300, -0.0, 5e-324}) {
+    const sim::SinCos t = sim::sin_cos(theta);
+    CHECK(std::fabs(t.sin - std::sin(theta)) <= 4.5e-16);
+    CHECK(std::fabs(t.cos - std::cos(theta)) <= 4.5e-16);
+  }
+  CHECK(std::isnan(sim::sin_cos(std::nan("")).sin));
+}
+
+TEST_CASE("sim: integrator names round-trip and an unknown one is refused") {
+  for (auto m : {sim::Integrator::switched, sim::Integrator::switched_dopri5, sim::Integrator::dormand_prince})
+    CHECK(sim::parse_integrator(sim::to_string(m)) == m);
+  CHECK_THROWS_WITH(sim::parse_integrator("rk4"), Catch::Contains("switched-dopri5"));
 }
 
 TEST_CASE("sim: every invalid parameter is refused with an error naming it") {

@@ -3,9 +3,39 @@
 #include "pendulum/sim/parameters.hpp"
 #include "pendulum/sim/state.hpp"
 
+#include <cmath>
 #include <string_view>
 
 namespace pendulum::sim {
+
+// sin and cos of one angle, within about 1 ulp of std::sin/std::cos (not always the same bits), at
+// lower latency: every right-hand side of the integrator and every step of the basic model takes one
+// (the agents' fast twin too, so that it agrees with sim to the bit). The task's observation and
+// reward keep std::sin/std::cos, which clients in other languages reproduce exactly.
+// Range reduction by the nearest multiple of pi/2 (exact for the angles the model sees, |theta| up
+// to a few turns), then the Taylor series to x^15 / x^16 on [-pi/4, pi/4] (truncation < 5e-17).
+struct SinCos {
+  double sin, cos;
+};
+inline SinCos sin_cos(double theta) {
+  if (!(std::fabs(theta) < 64.0)) return {std::sin(theta), std::cos(theta)};
+  constexpr double kTwoOverPi = 0.63661977236758134308, kPiOver2Hi = 1.5707963267948966192,
+                   kPiOver2Lo = 6.123233995736766036e-17;
+  const double k = std::nearbyint(theta * kTwoOverPi);
+  const double r = std::fma(-k, kPiOver2Lo, std::fma(-k, kPiOver2Hi, theta));
+  // Both series in powers of z = r^2, evaluated in a tree (Estrin) rather than a chain (Horner):
+  // the latency of this function is on the critical path of every step.
+  const double z = r * r, z2 = z * z, z4 = z2 * z2;
+  constexpr double s1 = -1.0 / 6, s2 = 1.0 / 120, s3 = -1.0 / 5040, s4 = 1.0 / 362880,
+                   s5 = -1.0 / 39916800, s6 = 1.0 / 6227020800, s7 = -1.0 / 1307674368000;
+  constexpr double c2 = 1.0 / 24, c3 = -1.0 / 720, c4 = 1.0 / 40320, c5 = -1.0 / 3628800,
+                   c6 = 1.0 / 479001600, c7 = -1.0 / 87178291200, c8 = 1.0 / 20922789888000;
+  const double sp = r + r * z * ((s1 + z * s2) + z2 * (s3 + z * s4) + z4 * ((s5 + z * s6) + z2 * s7));
+  const double cp = (1.0 - 0.5 * z) + z2 * ((c2 + z * c3) + z2 * (c4 + z * c5) + z4 * ((c6 + z * c7) + z2 * c8));
+  const long q = static_cast<long>(k);
+  const double sn = (q & 1) ? cp : sp, cs = (q & 1) ? sp : cp;
+  return {(q & 2) ? -sn : sn, ((q + 1) & 2) ? -cs : cs};
+}
 
 // Cart force [N] before action noise. `voltage` is the applied motor voltage (a*U for the
 // discrete actions); the f_d asymmetry acts only while voltage != 0, as in the authors' code.
@@ -16,13 +46,15 @@ StateRate rate(const Parameters& p, const State& s, double force);
 
 // The integrator of the full model (sim/README.md says why the default is what it is).
 enum class Integrator {
-  switched,        // Dormand-Prince 5(4) where the dry friction is saturated (smooth, non-stiff),
-                   // RODAS4 (linearly implicit, exact Jacobian, L-stable) inside its tanh band,
-                   // the band edge located as an event
-  dormand_prince,  // explicit Dormand-Prince 5(4) everywhere: the former default, for comparisons
+  switched,          // Dormand-Prince 8(5,3) where the dry friction is saturated (smooth, non-stiff),
+                     // RODAS4 (linearly implicit, exact Jacobian, L-stable) inside its tanh band,
+                     // the band edge located as an event
+  switched_dopri5,   // the same with Dormand-Prince 5(4) outside the band: the former default
+  dormand_prince,    // explicit Dormand-Prince 5(4) everywhere: the first integrator
 };
 std::string_view to_string(Integrator method);
-Integrator parse_integrator(std::string_view name);  // "switched" | "dormand-prince"; throws
+// "switched" | "switched-dopri5" | "dormand-prince"; throws std::invalid_argument
+Integrator parse_integrator(std::string_view name);
 
 // Error allowed per adaptive sub-step of the full model, |err_i| <= abs + rel * |y_i|, and the
 // method. The defaults keep every one-step case of tests/data (stick-slip stress set and reference
@@ -32,13 +64,36 @@ struct IntegratorTolerance {
   double rel = 0.0;
   Integrator method = Integrator::switched;
 };
-// The former default: Dormand-Prince at absolute 5e-9 (for before/after comparisons).
+// The earlier integrators at their tolerance, for before/after comparisons: Dormand-Prince 5(4)
+// everywhere (fails the stick-slip stress set), and the former switched one.
 inline IntegratorTolerance dormand_prince_tolerance() { return {5e-9, 0.0, Integrator::dormand_prince}; }
+inline IntegratorTolerance switched_dopri5_tolerance() { return {5e-9, 0.0, Integrator::switched_dopri5}; }
 
 struct StepStats {
   int rhs_evaluations = 0;
   int accepted_substeps = 0;
   int rejected_substeps = 0;
+};
+
+// One semi-implicit Euler step of the basic model (docs/model.md) from the state, sin_cos of its
+// angle and the cart force: the one implementation behind Simulator's basic model and the
+// agents' fast twin (which keeps the sine and cosine of the observation for the next step).
+struct BasicModelStep {
+  double dt, ml, mg, M, m, omega2, inv_l, k_nu;
+  explicit BasicModelStep(const Parameters& p)
+      : dt(p.dt), ml(p.m_pole * p.length()), mg(p.m_pole * p.g), M(p.M_cart), m(p.m_pole),
+        omega2(p.omega * p.omega), inv_l(1.0 / p.length()), k_nu(p.k_nu) {}
+  State operator()(const State& s, SinCos t, double force) const {
+    const double xddot = (force + ml * s.thetadot * s.thetadot * t.sin + mg * t.sin * t.cos) /
+                         (M + m * t.sin * t.sin);
+    const double thetaddot = -omega2 * t.sin - xddot * inv_l * t.cos - k_nu * s.thetadot;
+    State n = s;
+    n.xdot += dt * xddot;
+    n.x += dt * n.xdot;
+    n.thetadot += dt * thetaddot;
+    n.theta += dt * n.thetadot;
+    return n;
+  }
 };
 
 // Advances one dt with the voltage held (zero-order hold). `force_noise` multiplies |F| and is
@@ -59,7 +114,7 @@ class Simulator {
   State step_basic(const State& s, double voltage, double force_noise) const;
   Parameters p_;
   IntegratorTolerance tol_;
-  double length_;
+  BasicModelStep basic_;
 };
 
 // Mechanical energy [J] of the pendulum and cart (zero hanging at rest).

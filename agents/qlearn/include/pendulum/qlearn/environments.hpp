@@ -6,8 +6,9 @@
 //                   twin with noise or random resets.
 // FastTwin has the semantics of sim::Environment(TaskConfig, TwinPlant without action noise):
 // tests/qlearn/test_fast_twin.cpp checks that step for step, bit for bit. It exists for speed: it
-// takes one sin/cos per step and hands the cosine to sim::reward, where sim::evaluate would take
-// its own, and inlines the frictionless basic step; `pendulum-qlearn bench` measures the loop.
+// hands the observation's cosine to sim::reward, where sim::evaluate would take its own, keeps
+// sim::sin_cos of the angle for the next step, and calls sim's frictionless basic step inline;
+// `pendulum-qlearn bench` measures the loop.
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -40,7 +41,7 @@ template <sim::ModelKind Kind>
 class FastTwin {
  public:
   FastTwin(const sim::Parameters& p, const sim::TaskConfig& task)
-      : p_(p), task_(task), sim_(p), random_(0), length_(p.length()),
+      : p_(p), task_(task), sim_(p), random_(0), basic_(p),
         frictionless_(p.f_c == 0.0 && p.inv_tau == 0.0 && p.f_d == 0.0 && p.k_nu == 0.0) {
     for (int a = 0; a < sim::kActionCount; ++a) {
       const double v = sim::action_sign(a) * p.U;
@@ -56,9 +57,8 @@ class FastTwin {
     steps_ = 0;
     s_ = start;
     s_.theta = sim::wrap_angle(s_.theta);
-    sn_ = std::sin(s_.theta);
-    cs_ = std::cos(s_.theta);
-    return {s_.x, s_.xdot, cs_, sn_, s_.thetadot};
+    t_ = sim::sin_cos(s_.theta);
+    return {s_.x, s_.xdot, std::cos(s_.theta), std::sin(s_.theta), s_.thetadot};
   }
 
   Step step(int action) {
@@ -67,17 +67,18 @@ class FastTwin {
     } else {
       s_ = sim_.step(s_, sim::action_sign(action) * p_.U);  // sim's own integrator: exact by construction
     }
-    // One sin/cos per step: the next step's accelerations use this same angle.
-    sn_ = std::sin(s_.theta);
-    cs_ = std::cos(s_.theta);
+    // The next step's accelerations use this same angle (sim's sin_cos); the observation and the
+    // reward take std::sin/std::cos as sim::Environment does (and any client recomputing them).
+    t_ = sim::sin_cos(s_.theta);
+    const double cs = std::cos(s_.theta), sn = std::sin(s_.theta);
     ++steps_;
     // sim::evaluate, with the cosine we already have.
     const bool off_track = std::fabs(s_.x) > task_.x_max;
     const bool spinning = std::fabs(s_.thetadot) > task_.thetadot_limit;
-    double r = sim::reward(task_, s_.x, cs_);
+    double r = sim::reward(task_, s_.x, cs);
     if (off_track) r += task_.out_of_track_penalty;
     const bool terminated = off_track || spinning;
-    return {{s_.x, s_.xdot, cs_, sn_, s_.thetadot},
+    return {{s_.x, s_.xdot, cs, sn, s_.thetadot},
             r,
             terminated,
             !terminated && steps_ >= task_.episode_steps};
@@ -87,24 +88,13 @@ class FastTwin {
   const sim::TaskConfig& task() const { return task_; }
 
  private:
-  // sim::Simulator::step_basic for the idealised model of Fig. 4a/b (no friction at all), written
-  // out with the cached sin/cos. The expressions are sim's, in the same order, so the results are
-  // the same to the last bit (tests/qlearn checks ==; with friction, FMA contraction of sim's
-  // longer force expression would differ, so that case calls sim itself).
+  // sim::Simulator::step_basic for the idealised model of Fig. 4a/b (no friction at all): sim's own
+  // sim::BasicModelStep with the cached sin/cos, so the results are sim's to the last bit
+  // (tests/qlearn checks ==; with friction, sim is called itself).
   void frictionless_basic_step(int action) {
     // Without friction the force depends on the action only: sim's M (kU/tau U a), computed once.
     // (Only the sign of a zero force can differ from sim, and no result depends on it.)
-    const double f = force_by_action_[action];
-    const double sn = sn_, cs = cs_, l = length_;
-    const double xddot =
-        (f + p_.m_pole * l * s_.thetadot * s_.thetadot * sn + p_.m_pole * p_.g * sn * cs) /
-        (p_.M_cart + p_.m_pole * sn * sn);
-    const double thetaddot = -p_.omega * p_.omega * sn - (xddot / l) * cs - p_.k_nu * s_.thetadot;
-    const double dt = p_.dt;
-    s_.xdot += dt * xddot;
-    s_.x += dt * s_.xdot;
-    s_.thetadot += dt * thetaddot;
-    s_.theta += dt * s_.thetadot;
+    s_ = basic_(s_, t_, force_by_action_[action]);
     constexpr double kPi = 3.14159265358979323846;
     if (!(s_.theta > -kPi && s_.theta <= kPi)) s_.theta = sim::wrap_angle(s_.theta);
   }
@@ -113,11 +103,11 @@ class FastTwin {
   sim::TaskConfig task_;
   sim::Simulator sim_;
   sim::TaskRandom random_;
-  double length_;
+  sim::BasicModelStep basic_;
   bool frictionless_;
   double force_by_action_[sim::kActionCount]{};
   sim::State s_{};
-  double sn_ = 0.0, cs_ = 1.0;
+  sim::SinCos t_{0.0, 1.0};
   int steps_ = 0;
 };
 
