@@ -33,6 +33,7 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if ((${#missing[@]})); then
+  bootstrap_t0=$SECONDS
   say "installing ${#missing[@]} Debian packages with apt (a first install downloads a few hundred MB and may take several minutes): ${missing[*]}"
   sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
   export DEBIAN_FRONTEND=noninteractive
@@ -42,7 +43,7 @@ if ((${#missing[@]})); then
           printf 'pendulum:   %d packages set up\n' "$n" >&2; done; true; }; then
     say "apt-get failed; the end of $build/apt.log:"; tail -n 15 "$build/apt.log" >&2; exit 1
   fi
-  say "packages installed"
+  say "packages installed ($((SECONDS - bootstrap_t0)) s)"
 fi
 
 # cmake's percentage, as one updating line on a terminal and one line per 10 % otherwise.
@@ -79,6 +80,7 @@ fi
 # empty means everything (the test command).
 targets=()
 for t in ${PENDULUM_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
+bootstrap_t0=$SECONDS
 say "building ${PENDULUM_BUILD_TARGETS:-everything} with $(nproc) jobs (a first build takes minutes; later ones only rebuild what changed)"
 set +e
 cmake --build "$build" -j"$(nproc)" "${targets[@]}" -- --no-print-directory 2>&1 | tee "$build/build.log" | show_progress
@@ -87,4 +89,4 @@ set -e
 if [ "$status" -ne 0 ]; then
   say "the build failed; the first error:"; first_error "$build/build.log"; exit 1
 fi
-say "build complete"
+say "build complete ($((SECONDS - bootstrap_t0)) s)"
