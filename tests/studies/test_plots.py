@@ -85,6 +85,41 @@ class Trajectory(unittest.TestCase):
         self.assertEqual((self.tmp / "b.png").read_bytes()[:8], PNG)
 
 
+class RewardOverTime(unittest.TestCase):
+    def setUp(self):
+        self.tmp = Path(tempfile.mkdtemp(prefix="reward-plot-test-"))
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def plot(self, *args):
+        return subprocess.run([PY, str(ROOT / "scripts" / "plot_reward_over_time.py"), *args],
+                              capture_output=True, text=True)
+
+    def test_one_line_per_policy_with_its_normalised_return(self):
+        a, b = self.tmp / "a.csv", self.tmp / "b.csv"
+        synthetic(a, episodes=1)
+        synthetic(b, episodes=2)
+        out = self.tmp / "r.png"
+        r = self.plot(f"12 V={a}", f"5.9 V={b}", "--out", str(out))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(out.read_bytes()[:8], PNG)
+        self.assertGreater(out.stat().st_size, 20000)
+
+    def test_bad_arguments_and_files_are_reported(self):
+        a = self.tmp / "a.csv"
+        synthetic(a, episodes=1)
+        r = self.plot(str(a))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("expected LABEL=TRAJECTORY.csv", r.stderr)
+        r = self.plot(f"x={a}", "--episode", "3")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("no episode_index 3 (has 0)", r.stderr)
+        r = self.plot(f"x={self.tmp / 'nope.csv'}")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("nope.csv", r.stderr)
+
+
 class LiveViewer(unittest.TestCase):
     def test_renders_frames_from_telemetry_over_zeromq(self):
         sys.path.insert(0, PYDIR)
