@@ -49,6 +49,7 @@ add_subdirectory(proto)
 add_subdirectory(base)
 add_subdirectory(agents)
 add_subdirectory(lli)
+add_subdirectory(sysid)
 
 if(PENDULUM_BUILD_TESTS)
   enable_testing()

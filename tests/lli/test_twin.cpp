@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
 
 #include "pendulum/lli/twin.hpp"
 
@@ -101,4 +102,54 @@ TEST_CASE("lli: twin: config is strict and validated", "[twin][config]") {
   CHECK_THROWS_WITH(read("max_voltage: 5"), Catch::Contains("twin.max_voltage"));
   CHECK_THROWS_WITH(read("model: {kind: quantum}"), Catch::Contains("twin.model.kind"));
   CHECK(read("model: {kind: basic}").model.U == sim::basic_model_parameters().U);
+}
+
+TEST_CASE("lli: twin: measurement quantises positions to encoder counts, adds noise, and differentiates as the rig does",
+          "[twin][measurement]") {
+  TwinConfig exact;
+  TwinConfig measured;
+  measured.measurement = {2400.0, 4e-5, 2.6e-3};
+  TwinBackend a(exact), b(measured);
+  REQUIRE(a.activate().ok());
+  REQUIRE(b.activate().ok());
+  const sim::State start{0.0, 0.0, 0.6, 0.0};
+  reset(a, start, 7);
+  const Sample r = reset(b, start, 7);
+  const double count = 2.0 * std::numbers::pi / 2400.0;
+  CHECK(std::fabs(r.state.theta / count - std::round(r.state.theta / count)) < 1e-9);
+  double sum2 = 0.0, prev_x = r.state.x, prev_theta = r.state.theta;
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    const double v = (i / 20) % 2 ? -6.0 : 6.0;
+    const sim::State e = step(a, v);
+    const sim::State m = step(b, v);
+    // The plant itself is the same (the measurement has its own random stream).
+    REQUIRE(b.plant_state() == a.plant_state());
+    REQUIRE(std::fabs(m.theta / count - std::round(m.theta / count)) < 1e-9);
+    REQUIRE(std::fabs(m.x / 4e-5 - std::round(m.x / 4e-5)) < 1e-6);
+    REQUIRE(m.xdot == Approx((m.x - prev_x) / 0.05).margin(1e-12));
+    REQUIRE(m.thetadot == Approx(sim::wrap_angle(m.theta - prev_theta) / 0.05).margin(1e-9));
+    prev_x = m.x;
+    prev_theta = m.theta;
+    sum2 += std::pow(sim::wrap_angle(m.theta - e.theta), 2);
+    REQUIRE(std::fabs(m.x - e.x) < 6 * 6e-3 * 2.6e-3 + 4e-5);
+  }
+  // noise (2.6 mrad) and quantisation (count / sqrt(12) = 0.76 mrad) add up to about 2.7 mrad
+  const double rms = std::sqrt(sum2 / n);
+  CHECK(rms > 2.3e-3);
+  CHECK(rms < 3.1e-3);
+}
+
+TEST_CASE("lli: twin: measurement settings are read and checked", "[twin][config]") {
+  const auto read = [](const std::string& yaml) {
+    return read_twin_config(ConfigSection(YAML::Load(yaml), "twin.yaml", "twin"));
+  };
+  CHECK_FALSE(read("{}").measurement.enabled());
+  const TwinConfig c = read("measurement: {pendulum_counts_per_rev: 2400, metres_per_count: 4.0e-5, sigma_theta: 0.0026}");
+  CHECK(c.measurement.pendulum_counts_per_rev == 2400.0);
+  CHECK(c.measurement.metres_per_count == 4.0e-5);
+  CHECK(c.measurement.sigma_theta == 0.0026);
+  CHECK(c.measurement.enabled());
+  CHECK_THROWS_WITH(read("measurement: {sigma_theta: -1}"), Catch::Contains("'twin.measurement.sigma_theta'"));
+  CHECK_THROWS_WITH(read("measurement: {counts: 2400}"), Catch::Contains("'twin.measurement.counts'"));
 }

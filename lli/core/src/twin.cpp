@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 
 namespace pendulum::lli {
@@ -21,13 +22,31 @@ TwinConfig read_twin_config(ConfigSection section) {
   c.max_voltage = section.get<double>("max_voltage", std::fmax(12.0, c.model.U));
   if (!(c.max_voltage >= c.model.U) || !std::isfinite(c.max_voltage))
     section.fail("max_voltage", "must be finite and >= model.U");
+  ConfigSection m = section.child("measurement");
+  const auto non_negative = [&m](const char* key, double value) {
+    const double v = m.get<double>(key, value);
+    if (!(v >= 0.0) || !std::isfinite(v)) m.fail(key, "must be finite and >= 0");
+    return v;
+  };
+  c.measurement.pendulum_counts_per_rev =
+      non_negative("pendulum_counts_per_rev", c.measurement.pendulum_counts_per_rev);
+  c.measurement.metres_per_count = non_negative("metres_per_count", c.measurement.metres_per_count);
+  c.measurement.sigma_theta = non_negative("sigma_theta", c.measurement.sigma_theta);
+  m.finish();
   section.finish();
   return c;
 }
 
+namespace {
+// The measurement stream is seeded apart from the action noise's (same seed, another stream).
+constexpr std::uint64_t kMeasurementStream = 0x6d65617375726573ULL;
+double quantise(double value, double step) {
+  return step > 0.0 ? step * std::round(value / step) : value;
+}
+}  // namespace
 TwinBackend::TwinBackend(const TwinConfig& config)
     : config_(config), plant_(config.model, config.action_noise_percent, config.seed),
-      rng_(config.seed) {
+      rng_(config.seed), measurement_rng_(config.seed ^ kMeasurementStream) {
   const double dt = config.model.dt;
   delay_periods_ = std::size_t(std::floor(config.action_delay_s / dt + 1e-12));
   delay_fraction_s_ = config.action_delay_s - double(delay_periods_) * dt;
@@ -114,10 +133,18 @@ Status TwinBackend::start_reset(const ResetRequest& request, ResetProgress& prog
     plant_ = sim::TwinPlant(config_.model, config_.action_noise_percent, *request.noise_seed);
     rng_.seed(*request.noise_seed);
     normal_.reset();
+    measurement_rng_.seed(*request.noise_seed ^ kMeasurementStream);
+    measurement_normal_.reset();
   }
   written_ = 0.0;
   history_.fill(0.0);
   reached.state = plant_.reset(start);
+  if (config_.measurement.enabled()) {
+    restart_measurement(reached.state);
+    // A reset's velocities are known (the start state); its positions are measured.
+    reached.state.x = measured_x_;
+    reached.state.theta = measured_theta_;
+  }
   reached.limit_switch = false;
   progress = ResetProgress::done;
   return Status::success();
@@ -170,7 +197,29 @@ Sample TwinBackend::read(const Tick& tick) noexcept {
       }
     }
   }
-  return {plant_.state(), false};
+  if (!config_.measurement.enabled() || state_ == BackendState::fault) return {plant_.state(), false};
+  return {measure(plant_.state(), tick.periods), false};
+}
+
+void TwinBackend::restart_measurement(const sim::State& exact) noexcept {
+  const sim::State m = measure(exact, 1);
+  measured_x_ = m.x;
+  measured_theta_ = m.theta;
+}
+
+sim::State TwinBackend::measure(const sim::State& exact, std::uint32_t periods) noexcept {
+  const TwinMeasurement& c = config_.measurement;
+  const double sx = 6e-3 * c.sigma_theta;
+  const double x = quantise(exact.x + sx * measurement_normal_(measurement_rng_), c.metres_per_count);
+  const double count_angle = c.pendulum_counts_per_rev > 0.0 ? 2.0 * std::numbers::pi / c.pendulum_counts_per_rev : 0.0;
+  const double theta = sim::wrap_angle(quantise(
+      exact.theta + c.sigma_theta * measurement_normal_(measurement_rng_), count_angle));
+  const double elapsed = double(periods == 0 ? 1 : periods) * config_.model.dt;
+  sim::State m{x, (x - measured_x_) / elapsed, theta,
+               sim::wrap_angle(theta - measured_theta_) / elapsed};
+  measured_x_ = x;
+  measured_theta_ = theta;
+  return m;
 }
 
 void TwinBackend::write(double voltage) noexcept {

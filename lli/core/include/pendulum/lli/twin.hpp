@@ -13,8 +13,22 @@
 
 namespace pendulum::lli {
 
+// What the twin reports instead of the exact state, to rehearse the rig's encoders (off by
+// default, so that a lockstep episode equals the in-process twin's): positions with Gaussian
+// noise, then quantised to encoder counts; velocities as the rig computes them, the difference of
+// two measured positions over the periods between them.
+struct TwinMeasurement {
+  double pendulum_counts_per_rev = 0.0;  // 0: no quantisation of theta (the rig: 2400)
+  double metres_per_count = 0.0;         // 0: no quantisation of x (the rig: 3.99e-5 m)
+  double sigma_theta = 0.0;              // rad; x gets 6e-3 * sigma_theta (docs/task.md's scaling)
+  bool enabled() const {
+    return pendulum_counts_per_rev > 0.0 || metres_per_count > 0.0 || sigma_theta > 0.0;
+  }
+};
+
 struct TwinConfig {
   sim::Parameters model{};
+  TwinMeasurement measurement{};
   double action_noise_percent = 0.0;
   std::uint64_t seed = 1;          // action noise; a ResetRequest.noise_seed replaces it
   double action_delay_s = 0.0;     // a written voltage reaches the plant this much later
@@ -22,7 +36,8 @@ struct TwinConfig {
 };
 
 // Section `twin:` {model: {kind, dt, ..., U}, action_noise_percent, seed, action_delay_s,
-// max_voltage}; unknown keys are refused.
+// max_voltage, measurement: {pendulum_counts_per_rev, metres_per_count, sigma_theta}}; unknown
+// keys are refused.
 TwinConfig read_twin_config(ConfigSection section);
 
 // A `model:`-style section (docs/model.md names, `kind: full|basic`), validated: the same reader
@@ -58,6 +73,8 @@ class TwinBackend final : public Backend {
   static constexpr double kMaxStartAngle = 1000.0;
   void advance_one_period();  // may throw (Simulator::step); read() turns that into a fault
   double delayed_voltage(std::size_t periods_back) const noexcept;
+  sim::State measure(const sim::State& exact, std::uint32_t periods) noexcept;
+  void restart_measurement(const sim::State& exact) noexcept;
 
   TwinConfig config_;
   BackendInfo info_;
@@ -74,6 +91,9 @@ class TwinBackend final : public Backend {
   std::array<double, kMaxDelayPeriods + 2> history_{};  // ring of written voltages, per period
   std::size_t head_ = 0;
   double written_ = 0.0;
+  std::mt19937_64 measurement_rng_;  // its own stream: the action noise is the same with or without
+  std::normal_distribution<double> measurement_normal_{0.0, 1.0};
+  double measured_x_ = 0.0, measured_theta_ = 0.0;  // the last measured positions
 };
 
 }  // namespace pendulum::lli

@@ -1,0 +1,229 @@
+#include "pendulum/sysid/experiments.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include "pendulum/sysid/recording.hpp"
+
+namespace pendulum::sysid {
+
+namespace {
+void tell(const Say& say, const std::string& text) {
+  if (say) say(text);
+}
+
+// The telemetry endpoint to connect to: a daemon bound to every interface reports
+// "tcp://0.0.0.0:port"; connect to the host of the control endpoint instead.
+std::string telemetry_endpoint(env::LliClient& client, const env::RemoteInfo& info) {
+  std::string endpoint = info.telemetry_endpoint;
+  const auto any = endpoint.find("0.0.0.0");
+  if (any != std::string::npos) {
+    const std::string& c = client.endpoint();
+    const auto host_start = c.find("://") + 3, host_end = c.rfind(':');
+    endpoint.replace(any, 7, c.substr(host_start, host_end - host_start));
+  }
+  return endpoint;
+}
+
+// Writes what the experiment's requests were answered with. In real time a reply can skip ticks
+// (the client was late, and the watchdog may have zeroed the voltage meanwhile): those ticks are
+// taken from the telemetry, which the daemon publishes from another thread and may deliver after
+// later replies. So ticks wait in a buffer until the telemetry has passed them (or, at the end of
+// a segment, for at most kCatchUpMs), then are written in order: the recording has every period
+// the daemon published, and a gap only where it published nothing (missed deadlines).
+class Recorder {
+ public:
+  Recorder(env::LliClient& client, const env::RemoteInfo& info, const std::filesystem::path& out,
+           const std::string& experiment, const std::map<std::string, std::string>& notes)
+      : writer_(out, experiment, info, notes) {
+    if (!info.lockstep && !info.telemetry_endpoint.empty()) {
+      observer_.emplace(telemetry_endpoint(client, info));
+      observer_->next(1000);  // a subscription takes a moment to reach the publisher
+    }
+  }
+  ~Recorder() {
+    try {
+      finish_segment();
+    } catch (...) {
+    }
+  }
+  // The first write of a segment is its reset's reply; the others are ticks.
+  void write(const env::RemoteObservation& reply, int segment) {
+    if (!observer_) {
+      writer_.write(reply, segment);
+      return;
+    }
+    if (segment != segment_) {
+      finish_segment();
+      segment_ = segment;
+      reset_ = reply;
+      telemetry_seen_ = 0;
+      writer_.write(reply, segment);
+      return;
+    }
+    ticks_[reply.sequence] = reply;
+    poll(0);
+    flush(telemetry_seen_);
+  }
+  // Writes what is still buffered; returns the rows written.
+  std::size_t finish() {
+    finish_segment();
+    return writer_.rows();
+  }
+
+ private:
+  static constexpr int kCatchUpMs = 300;
+  void poll(int timeout_ms) {
+    while (auto o = observer_->next(timeout_ms)) {
+      timeout_ms = 0;
+      // Before this segment's reset, or the reset itself (a twin's reset is answered at once).
+      if (o->sequence < reset_.sequence || o->timestamp_ns == reset_.timestamp_ns) continue;
+      ticks_.try_emplace(o->sequence, *o);
+      telemetry_seen_ = std::max(telemetry_seen_, o->sequence);
+    }
+  }
+  void flush(std::uint64_t up_to) {
+    while (!ticks_.empty() && ticks_.begin()->first <= up_to) {
+      writer_.write(ticks_.begin()->second, segment_);
+      ticks_.erase(ticks_.begin());
+    }
+  }
+  void finish_segment() {
+    if (segment_ < 0 || ticks_.empty()) return;
+    const std::uint64_t last = ticks_.rbegin()->first;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kCatchUpMs);
+    while (telemetry_seen_ < last && std::chrono::steady_clock::now() < deadline) poll(10);
+    flush(last);
+  }
+
+  RecordingWriter writer_;
+  std::optional<env::LliObserver> observer_;
+  std::map<std::uint64_t, env::RemoteObservation> ticks_;
+  env::RemoteObservation reset_{};
+  std::uint64_t telemetry_seen_ = 0;
+  int segment_ = -1;
+};
+
+double step_distance(const ExperimentPlan& plan, const env::RemoteInfo& info) {
+  if (plan.distance > 0.0) {
+    if (info.soft_limit > 0.0 && plan.distance > 0.8 * info.soft_limit)
+      throw std::invalid_argument(fmt::format(
+          "cart steps: distance {:.3f} m is beyond 0.8 x the daemon's soft limit ({:.3f} m)",
+          plan.distance, info.soft_limit));
+    return plan.distance;
+  }
+  return std::min(0.15, 0.5 * info.soft_limit);
+}
+}  // namespace
+
+std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
+                      const std::filesystem::path& out, const Say& say) {
+  const env::RemoteInfo info = client.hello();
+  Recorder w(client, info, out, "swing", {{"swing_angle", fmt::format("{:.17g}", plan.swing_angle)}});
+  const int periods = int(std::lround(plan.swing_seconds / info.dt));
+  if (info.arbitrary_reset) {
+    w.write(client.reset_to(sim::State{0.0, 0.0, plan.swing_angle, 0.0}), 0);
+    for (int k = 0; k < periods; ++k) w.write(client.step_voltage(0.0), 0);
+    return w.finish();
+  }
+  // The rig resets only from rest: the user lifts the pendulum and lets it go, the cart at 0 V
+  // all the while (held by its belt and motor). The fit starts at the highest angle recorded,
+  // which is where the hand let go.
+  w.write(client.reset_from_rest(), 0);
+  tell(say, fmt::format("swing: lift the pendulum to about {:.0f} degrees (either side), hold it still "
+                        "for a second and let it go; the cart stays at 0 V",
+                        plan.swing_angle * 180.0 / std::numbers::pi));
+  const int wait_periods = int(std::lround(plan.release_wait_s / info.dt));
+  int k = 0;
+  for (; k < wait_periods; ++k) {
+    const auto o = client.step_voltage(0.0);
+    w.write(o, 0);
+    if (std::fabs(o.state.theta) > 0.5 * plan.swing_angle) break;
+  }
+  if (k == wait_periods)
+    throw std::runtime_error(fmt::format("swing: the pendulum was not lifted within {:.0f} s",
+                                         plan.release_wait_s));
+  tell(say, "swing: lifted; recording until it has swung for the set time");
+  // Wait for the release (the angle falls below its largest value), then record.
+  double highest = 0.0;
+  for (int j = 0; j < wait_periods; ++j) {
+    const auto o = client.step_voltage(0.0);
+    w.write(o, 0);
+    highest = std::max(highest, std::fabs(o.state.theta));
+    if (std::fabs(o.state.theta) < 0.5 * highest) break;
+  }
+  for (int j = 0; j < periods; ++j) w.write(client.step_voltage(0.0), 0);
+  return w.finish();
+}
+
+std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
+                           const std::filesystem::path& out, const Say& say) {
+  const env::RemoteInfo info = client.hello();
+  const double D = step_distance(plan, info);
+  Recorder w(client, info, out, "cart_steps", {{"distance", fmt::format("{:.17g}", D)}});
+  const int timeout = int(std::lround(plan.phase_timeout_s / info.dt));
+  const int settle = int(std::lround(plan.settle_s / info.dt));
+  int segment = 0;
+  for (double U : plan.step_voltages) {
+    if (!(U > 0.0)) throw std::invalid_argument(fmt::format("cart steps: voltage {} is not positive", U));
+    U = std::min(U, info.max_voltage);
+    tell(say, fmt::format("cart steps: {:.2f} V, reversals at +-{:.3f} m", U, D));
+    env::RemoteObservation o = client.reset_from_rest();
+    w.write(o, segment);
+    // Drive at `v` until the cart passes `target` in the direction of `v`; then the next phase.
+    const auto drive = [&](double v, double target) {
+      for (int k = 0; k < timeout; ++k) {
+        if ((v > 0 && o.state.x >= target) || (v < 0 && o.state.x <= target)) return;
+        o = client.step_voltage(v);
+        w.write(o, segment);
+      }
+    };
+    for (double sign : {1.0, -1.0}) {
+      drive(sign * U, sign * D);
+      drive(-sign * U, -sign * D);
+      drive(sign * U, 0.0);
+      for (int k = 0; k < settle; ++k) {
+        o = client.step_voltage(0.0);
+        w.write(o, segment);
+      }
+    }
+    ++segment;
+  }
+  return w.finish();
+}
+
+std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path& out, double seconds,
+                             const std::function<bool()>& stop) {
+  const env::RemoteInfo info = client.hello();
+  if (info.telemetry_endpoint.empty())
+    throw std::runtime_error("record: the daemon publishes no telemetry (telemetry.endpoint)");
+  env::LliObserver observer(telemetry_endpoint(client, info));
+  RecordingWriter w(out, "telemetry", info);
+  const auto t0 = std::chrono::steady_clock::now();
+  int segment = 0;
+  bool resetting = false;
+  std::optional<std::uint64_t> last;
+  while (!(stop && stop())) {
+    if (seconds > 0.0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= seconds)
+      break;
+    const auto o = observer.next(200);
+    if (!o) continue;
+    // A new start: the end of a reset that took periods (the rig's), or a reset done at once
+    // (the twin in lockstep), whose observation repeats the period it started in.
+    if ((resetting && !o->flags.resetting) || (last && o->sequence <= *last)) ++segment;
+    resetting = o->flags.resetting;
+    last = o->sequence;
+    w.write(*o, segment);
+  }
+  return w.rows();
+}
+
+}  // namespace pendulum::sysid
