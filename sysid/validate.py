@@ -8,7 +8,15 @@ action delay; runs `pendulum-sysid run` against it, then `pendulum-sysid fit` st
 authors' values, and compares the fitted parameters with the twin's. Prints a Markdown table and
 exits 1 if any error exceeds its tolerance (omega and inv_tau: 1 %, the others: 2 %).
 
+--fit-delay: the delay is not given to the fit (a rig's is unknown) but fitted from 0, and its
+error is in the table too (tolerance 2 %). --rig-sim: the daemon's rig backend over its simulated
+hardware (config/lli-rig-sim.yaml: homing, resets from rest, encoders, the motor's dead zone, soft
+limit 0.27 m); only the cart's parameters are changed and identified, from cart steps alone (the
+free swing needs a hand to lift the pendulum). --real-time: the daemon runs in real time
+(config/lli-sim-rt.yaml), so each case takes about a minute of wall time.
+
 usage: sysid/validate.py [--cases 12] [--seed 1] [--voltages 3,6,9,12] [--swing-seconds 20]
+                         [--fit-delay] [--real-time] [--rig-sim]
                          [--lli build/bin/pendulum-lli] [--sysid build/bin/pendulum-sysid]
 """
 import argparse
@@ -25,15 +33,16 @@ import yaml
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 AUTHORS = {"omega": 4.881653071189049, "k_nu": 0.07035332644615992, "inv_tau": 20.75180095541654,
            "kU_over_tau": 1.059719258572224, "f_c": 1.166390864012042, "f_d": 0.09727843708918459}
-TOLERANCE = {"omega": 1.0, "k_nu": 2.0, "inv_tau": 1.0, "kU_over_tau": 2.0, "f_c": 2.0, "f_d": 2.0}
+TOLERANCE = {"omega": 1.0, "k_nu": 2.0, "inv_tau": 1.0, "kU_over_tau": 2.0, "f_c": 2.0, "f_d": 2.0,
+             "action_delay_s": 2.0}
 RIG_MEASUREMENT = ["twin.measurement.pendulum_counts_per_rev=2400",
                    "twin.measurement.metres_per_count=3.990566037735849e-05",
                    "twin.measurement.sigma_theta=0.0026", "twin.action_delay_s=0.01"]
 
 
-def start_daemon(binary, workdir, sets):
+def start_daemon(binary, workdir, sets, config):
     ready = os.path.join(workdir, "ready")
-    args = [binary, "--config", os.path.join(ROOT, "config", "lli-sim.yaml"), "--control",
+    args = [binary, "--config", os.path.join(ROOT, "config", config), "--control",
             "tcp://127.0.0.1:*", "--telemetry", "tcp://127.0.0.1:*", "--ready-file", ready,
             "--log-level", "warn"]
     for s in sets:
@@ -69,25 +78,43 @@ def factors_of(case, rng, spread):
     return {k: rng.uniform(1 - spread, 1 + spread) for k in AUTHORS}
 
 
+CART = ["inv_tau", "kU_over_tau", "f_c", "f_d"]
+
+
 def run_case(args, case, factors, workdir):
     truth = {k: AUTHORS[k] * f for k, f in factors.items()}
-    sets = RIG_MEASUREMENT + [f"twin.model.{k}={v!r}" for k, v in truth.items()] + [f"twin.seed={case + 1}"]
-    proc, control = start_daemon(args.lli, workdir, sets)
+    rec = os.path.join(workdir, "recordings")
+    run = [args.sysid, "run", "--out", rec, "--voltages", args.voltages, "--swing-seconds", str(args.swing_seconds)]
+    inputs = [os.path.join(rec, "swing.csv"), os.path.join(rec, "cart_steps.csv")]
+    extra = ["--fit-delay", "--action-delay", "0"] if args.fit_delay else []
+    if args.rig_sim:
+        truth = {k: truth[k] for k in CART}
+        sets = [f"rig.simulated.model.{k}={v!r}" for k, v in truth.items()]
+        config = "lli-rig-sim.yaml"
+        run += ["--experiments", "cart_steps"]
+        inputs = inputs[1:]
+        extra += ["--parameters", ",".join(CART)]
+    else:
+        sets = RIG_MEASUREMENT + [f"twin.model.{k}={v!r}" for k, v in truth.items()] + [f"twin.seed={case + 1}"]
+        config = "lli-sim-rt.yaml" if args.real_time else "lli-sim.yaml"
+    proc, control = start_daemon(args.lli, workdir, sets, config)
     try:
-        rec = os.path.join(workdir, "recordings")
-        subprocess.run([args.sysid, "run", "--endpoint", control, "--out", rec, "--voltages", args.voltages,
-                        "--swing-seconds", str(args.swing_seconds)], check=True, stderr=subprocess.DEVNULL)
+        subprocess.run(run + ["--endpoint", control], check=True, stderr=subprocess.DEVNULL)
     finally:
         code = stop_daemon(proc)
         if code != 0:
             raise RuntimeError(f"pendulum-lli exited with {code}")
     model = os.path.join(workdir, "model.yaml")
     t0 = time.monotonic()
-    subprocess.run([args.sysid, "fit", os.path.join(rec, "swing.csv"), os.path.join(rec, "cart_steps.csv"),
-                    "--out", model], check=True, stdout=subprocess.DEVNULL)
+    out = subprocess.run([args.sysid, "fit"] + inputs + ["--out", model] + extra, check=True,
+                         stdout=subprocess.PIPE, text=True).stdout
     seconds = time.monotonic() - t0
     fitted = yaml.safe_load(open(model))["model"]
-    errors = {k: 100.0 * (fitted[k] - truth[k]) / truth[k] for k in AUTHORS}
+    if args.fit_delay:
+        truth["action_delay_s"] = 0.01
+        fitted["action_delay_s"] = next(float(line.split()[2]) for line in out.splitlines()
+                                        if line.startswith("action_delay_s "))
+    errors = {k: 100.0 * (fitted[k] - truth[k]) / truth[k] for k in truth}
     return truth, fitted, errors, seconds
 
 
@@ -98,11 +125,16 @@ def main():
     ap.add_argument("--spread", type=float, default=0.3, help="parameters scaled by 1 +- this at most")
     ap.add_argument("--voltages", default="3,6,9,12")
     ap.add_argument("--swing-seconds", type=float, default=20.0)
+    ap.add_argument("--fit-delay", action="store_true", help="fit the action delay from 0 instead of giving it")
+    ap.add_argument("--real-time", action="store_true", help="the daemon in real time (about a minute per case)")
+    ap.add_argument("--rig-sim", action="store_true", help="the rig backend over simulated hardware, cart only")
     ap.add_argument("--lli", default=os.path.join(ROOT, "build", "bin", "pendulum-lli"))
     ap.add_argument("--sysid", default=os.path.join(ROOT, "build", "bin", "pendulum-sysid"))
     args = ap.parse_args()
+    if args.rig_sim and (args.fit_delay or args.real_time):
+        ap.error("--rig-sim runs in lockstep with no delay: not with --fit-delay or --real-time")
     rng = random.Random(args.seed)
-    names = list(AUTHORS)
+    names = (CART if args.rig_sim else list(AUTHORS)) + (["action_delay_s"] if args.fit_delay else [])
     print("| case | " + " | ".join(f"{n} true → fitted (error)" for n in names) + " | fit time |")
     print("|---|" + "---|" * (len(names) + 1))
     worst = {k: 0.0 for k in names}

@@ -15,6 +15,10 @@
 namespace pendulum::sysid {
 
 namespace {
+// s: about a period plus the rig's delay and tau, so that reversals overshoot D by little more
+// than the braking distance.
+constexpr double kLookAhead_s = 0.1;
+
 void tell(const Say& say, const std::string& text) {
   if (say) say(text);
 }
@@ -177,10 +181,12 @@ std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
     tell(say, fmt::format("cart steps: {:.2f} V, reversals at +-{:.3f} m", U, D));
     env::RemoteObservation o = client.reset_from_rest();
     w.write(o, segment);
-    // Drive at `v` until the cart passes `target` in the direction of `v`; then the next phase.
+    // Drive at `v` until the cart would pass `target` in the direction of `v` within the
+    // look-ahead (the next command acts a period, the delay and tau later); then the next phase.
     const auto drive = [&](double v, double target) {
       for (int k = 0; k < timeout; ++k) {
-        if ((v > 0 && o.state.x >= target) || (v < 0 && o.state.x <= target)) return;
+        const double ahead = o.state.x + kLookAhead_s * o.state.xdot;
+        if ((v > 0 && ahead >= target) || (v < 0 && ahead <= target)) return;
         o = client.step_voltage(v);
         w.write(o, segment);
       }

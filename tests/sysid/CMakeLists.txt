@@ -10,3 +10,20 @@ add_test(NAME "sysid: twins with parameters changed by up to 30 % are identified
                  --swing-seconds 15 --lli $<TARGET_FILE:pendulum-lli> --sysid $<TARGET_FILE:pendulum-sysid>)
 set_tests_properties("sysid: twins with parameters changed by up to 30 % are identified within 2 % (omega, inv_tau 1 %)"
                      PROPERTIES TIMEOUT 120)
+
+# The same through the rig backend over its simulated hardware (homing, resets from rest, encoders,
+# the motor's dead zone, the rig's soft limit): cart steps only.
+set(rig_test "sysid: cart steps through the rig backend on simulated hardware identify changed cart parameters within 2 % (inv_tau 1 %)")
+add_test(NAME "${rig_test}"
+         COMMAND /usr/bin/python3 ${PENDULUM_SOURCE_ROOT}/sysid/validate.py --rig-sim --cases 2 --voltages 4,8,12
+                 --lli $<TARGET_FILE:pendulum-lli> --sysid $<TARGET_FILE:pendulum-sysid>)
+set_tests_properties("${rig_test}" PROPERTIES TIMEOUT 120)
+
+# Real time (the twin ticking on the wall clock, 10 ms delay, the delay fitted too): one case, a
+# shorter protocol, about 25 s of wall time.
+set(rt_test "sysid: experiments in real time on the twin identify every parameter and the delay within 2 % (omega, inv_tau 1 %)")
+add_test(NAME "${rt_test}"
+         COMMAND /usr/bin/python3 ${PENDULUM_SOURCE_ROOT}/sysid/validate.py --real-time --fit-delay --cases 1
+                 --voltages 6,12 --swing-seconds 8
+                 --lli $<TARGET_FILE:pendulum-lli> --sysid $<TARGET_FILE:pendulum-sysid>)
+set_tests_properties("${rt_test}" PROPERTIES TIMEOUT 180)

@@ -18,7 +18,8 @@ struct ExperimentPlan {
   double release_wait_s = 60.0;    // rig: how long to wait for the pendulum to be lifted
   // Cart voltage steps and reversals, one segment per amplitude, each from a reset from rest:
   // +U until x >= +D, -U until x <= -D, +U back to x >= 0, 0 V for settle_s, then the same
-  // mirrored. D = distance, or half the daemon's soft limit (at most 0.15 m) when 0.
+  // mirrored (x judged 0.1 s ahead at the measured speed). D = distance, or half the daemon's
+  // soft limit (at most 0.15 m) when 0.
   std::vector<double> step_voltages{3.0, 6.0, 9.0, 12.0};  // V
   double distance = 0.0;           // m
   double phase_timeout_s = 4.0;    // a phase that has not reached its target by then ends
