@@ -41,3 +41,7 @@ twin:
   action_noise_percent: 0.0
   seed: 1                 # action noise; clients may reseed it with ResetRequest.noise_seed
   action_delay_s: 0.0     # a written voltage reaches the plant this much later
+  measurement:            # report what the rig's encoders would (all 0: the exact state, the default)
+    pendulum_counts_per_rev: 0   # theta quantised to 2 pi / this (the rig: 2400)
+    metres_per_count: 0          # x quantised to this (the rig: 3.990566037735849e-05)
+    sigma_theta: 0.0             # rad, Gaussian noise on theta before quantisation (x: 6e-3 x this)

@@ -89,7 +89,10 @@ def run_case(args, case, factors, workdir):
     extra = ["--fit-delay", "--action-delay", "0"] if args.fit_delay else []
     if args.rig_sim:
         truth = {k: truth[k] for k in CART}
-        sets = [f"rig.simulated.model.{k}={v!r}" for k, v in truth.items()]
+        # The homing and the reset centre the cart at 1.5-3 V: with f_c x1.3 and k_U/tau x0.7,
+        # 1.5 V no longer moves it (as on a stiff rig, whose owner raises it the same way).
+        sets = [f"rig.simulated.model.{k}={v!r}" for k, v in truth.items()] + [
+            "rig.homing.centre_min_voltage=2.5", "rig.reset.centre_min_voltage=2.5"]
         config = "lli-rig-sim.yaml"
         run += ["--experiments", "cart_steps"]
         inputs = inputs[1:]
@@ -152,7 +155,7 @@ def main():
                 mark = " **over**"
             cells.append(f"{truth[k]:.5g} → {fitted[k]:.5g} ({errors[k]:+.3f} %){mark}")
         print(f"| {case} | " + " | ".join(cells) + f" | {seconds:.1f} s |", flush=True)
-    print("| worst |abs| error | " + " | ".join(f"{worst[k]:.3f} % (tolerance {TOLERANCE[k]:g} %)"
+    print("| largest error | " + " | ".join(f"{worst[k]:.3f} % (tolerance {TOLERANCE[k]:g} %)"
                                                for k in names) + " | |")
     for f in failed:
         print(f, file=sys.stderr)

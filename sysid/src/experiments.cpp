@@ -178,7 +178,8 @@ std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
   for (double U : plan.step_voltages) {
     if (!(U > 0.0)) throw std::invalid_argument(fmt::format("cart steps: voltage {} is not positive", U));
     U = std::min(U, info.max_voltage);
-    tell(say, fmt::format("cart steps: {:.2f} V, reversals at +-{:.3f} m", U, D));
+    tell(say, fmt::format("cart steps: {:.2f} V, reversals at +-{:.3f} m{}", U, D,
+                          info.arbitrary_reset ? "" : " (after the rig's reset: the cart re-centred, the pendulum still)"));
     env::RemoteObservation o = client.reset_from_rest();
     w.write(o, segment);
     // Drive at `v` until the cart would pass `target` in the direction of `v` within the

@@ -304,14 +304,16 @@ void check_recording(const Recording& r) {
     if (s.flags.fault_latched) ++faults;
     if (s.flags.resetting) continue;
     ++driven;
-    if (s.flags.clipped_command || s.flags.limit_reached || s.flags.watchdog_fired) ++altered;
+    // The watchdog's 0 V (a late client) is recorded as applied and simulated as such; a clipped
+    // command or the soft limit means the experiment did not do what it was designed to.
+    if ((s.flags.clipped_command && !s.flags.watchdog_fired) || s.flags.limit_reached) ++altered;
   }
   if (faults)
     throw RecordingError(fmt::format("{}: the backend was in fault in {} rows: record it again", name, faults));
   if (altered * 20 > driven)
     throw RecordingError(fmt::format(
-        "{}: saturated: the daemon changed {} of {} commands (clipped to its maximum voltage, zeroed at "
-        "the soft limit or by the watchdog); lower the voltages or the distance, or step faster", name,
+        "{}: saturated: the daemon changed {} of {} commands (clipped to its maximum voltage, or zeroed "
+        "beyond the soft limit); lower the voltages or the distance", name,
         altered, driven));
   std::vector<double> theta, x;
   for (const auto& s : segs)

@@ -48,7 +48,9 @@ int main(int argc, char** argv) {
   CLI::App app{"pendulum-sysid: record pendulum-lli, run identification experiments, fit the model"};
   app.require_subcommand(1);
   std::string endpoint = "tcp://127.0.0.1:10010";
-  int timeout_ms = 10000;
+  // A rig's reset from rest waits until the pendulum hangs still (rig.reset.max_wait_s, 180 s):
+  // requests may take that long to be answered.
+  int timeout_ms = 240000;
 
   auto* rec = app.add_subcommand("record", "write the daemon's telemetry (any controller's) to a CSV recording");
   fs::path rec_out;
@@ -69,7 +71,7 @@ int main(int argc, char** argv) {
   run->add_option("--voltages", voltages, "comma-separated step amplitudes [V] (default 3,6,9,12)");
   run->add_option("--distance", plan.distance, "m, where a step reverses (default: half the soft limit, <= 0.15)");
   run->add_option("--settle", plan.settle_s, "s at 0 V after each return to the centre");
-  run->add_option("--timeout-ms", timeout_ms, "per request");
+  run->add_option("--timeout-ms", timeout_ms, "per request (a rig's reset waits for the pendulum to hang still)");
 
   auto* fitc = app.add_subcommand("fit", "fit omega, k_nu, inv_tau, kU_over_tau, f_c, f_d to recordings");
   std::vector<fs::path> inputs;

@@ -138,6 +138,11 @@ TEST_CASE("sysid: recordings that cannot identify anything are refused naming th
   for (std::size_t i = 0; i < saturated.samples.size(); i += 5) saturated.samples[i].flags.limit_reached = true;
   CHECK_THROWS_WITH(check_recording(saturated), Catch::Contains("cart_steps (cart_steps.csv)") &&
                                                     Catch::Contains("saturated"));
+  // What the watchdog zeroed (a late client in real time) is recorded as applied: not saturated.
+  Recording late = cart_steps(p, {12.0});
+  for (std::size_t i = 0; i < late.samples.size(); i += 5)
+    late.samples[i].flags.watchdog_fired = late.samples[i].flags.clipped_command = true;
+  CHECK_NOTHROW(check_recording(late));
   Recording fault = swing(p, 0.6, 200);
   fault.samples[50].flags.fault_latched = true;
   CHECK_THROWS_WITH(check_recording(fault), Catch::Contains("fault"));
