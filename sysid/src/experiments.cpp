@@ -214,22 +214,38 @@ std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path
   env::LliObserver observer(telemetry_endpoint(client, info));
   RecordingWriter w(out, "telemetry", info);
   const auto t0 = std::chrono::steady_clock::now();
+  // Each observation is written when the next one arrives, which tells whether it began a
+  // segment: a reset done at once (the twin's) is answered with the period it starts in, and the
+  // first tick after it repeats that sequence number; a reset that takes periods (the rig's)
+  // ends where flags.resetting falls.
+  std::optional<env::RemoteObservation> held;
   int segment = 0;
   bool resetting = false;
-  std::optional<std::uint64_t> last;
+  bool held_starts = false;
+  const auto write_held = [&] {
+    if (!held) return;
+    if (held_starts && w.rows() > 0) ++segment;
+    w.write(*held, segment);
+  };
   while (!(stop && stop())) {
     if (seconds > 0.0 &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= seconds)
       break;
-    const auto o = observer.next(200);
+    std::optional<env::RemoteObservation> o;
+    try {
+      o = observer.next(200);
+    } catch (const std::exception&) {
+      if (stop && stop()) break;  // Ctrl-C interrupted the wait: the end of the recording
+      throw;
+    }
     if (!o) continue;
-    // A new start: the end of a reset that took periods (the rig's), or a reset done at once
-    // (the twin in lockstep), whose observation repeats the period it started in.
-    if ((resetting && !o->flags.resetting) || (last && o->sequence <= *last)) ++segment;
+    if (held && o->sequence == held->sequence) held_starts = true;
+    write_held();
+    held_starts = resetting && !o->flags.resetting;
     resetting = o->flags.resetting;
-    last = o->sequence;
-    w.write(*o, segment);
+    held = *o;
   }
+  write_held();
   return w.rows();
 }
 

@@ -27,3 +27,9 @@ add_test(NAME "${rt_test}"
                  --voltages 6,12 --swing-seconds 8
                  --lli $<TARGET_FILE:pendulum-lli> --sysid $<TARGET_FILE:pendulum-sysid>)
 set_tests_properties("${rt_test}" PROPERTIES TIMEOUT 180)
+
+add_test(NAME "sysid: record writes another controller's telemetry, every period in order, a segment per reset, and it fits"
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_record.py $<TARGET_FILE:pendulum-lli>
+                 $<TARGET_FILE:pendulum-sysid> ${PENDULUM_SOURCE_ROOT})
+set_tests_properties("sysid: record writes another controller's telemetry, every period in order, a segment per reset, and it fits"
+                     PROPERTIES TIMEOUT 120)
