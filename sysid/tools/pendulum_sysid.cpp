@@ -105,7 +105,17 @@ int main(int argc, char** argv) {
     if (*run) {
       if (!voltages.empty()) {
         plan.step_voltages.clear();
-        for (const auto& v : split_list(voltages)) plan.step_voltages.push_back(std::stod(v));
+        for (const auto& v : split_list(voltages)) {
+          std::size_t used = 0;
+          double volts = 0.0;
+          try {
+            volts = std::stod(v, &used);
+          } catch (const std::exception&) {
+          }
+          if (used != v.size() || !(volts > 0.0))
+            throw std::invalid_argument("--voltages: '" + v + "' is not a positive number of volts");
+          plan.step_voltages.push_back(volts);
+        }
       }
       // A Ctrl-C lands between requests: the client's destructor releases the lease (0 V).
       env::LliClient client(endpoint, timeout_ms, "pendulum-sysid");
