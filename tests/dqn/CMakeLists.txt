@@ -56,3 +56,14 @@ if(TARGET pendulum-lli)
                    $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-daemon)
   set_tests_properties("dqn: short train through the daemon equals the local twin" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
 endif()
+
+# Ctrl-C at many moments of a training through the daemon (lockstep twin), then --resume: exactly
+# the uninterrupted run, exit 130 each time.
+if(TARGET pendulum-lli)
+  add_test(NAME "dqn: Ctrl-C and resume through the daemon equal an uninterrupted run"
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.py
+                   --dqn $<TARGET_FILE:pendulum-dqn> --lli $<TARGET_FILE:pendulum-lli> --source ${PENDULUM_SOURCE_ROOT}
+                   --python-proto ${PENDULUM_PYTHON_PROTO_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/tmp-interrupt)
+  set_tests_properties("dqn: Ctrl-C and resume through the daemon equal an uninterrupted run" PROPERTIES
+    TIMEOUT 300 RUN_SERIAL ON)
+endif()

@@ -87,6 +87,10 @@ TrainResult train(const TrainOptions& opt) {
     write_checkpoint(folder->file("last.pb"), ck);
   };
 
+  // A fresh run is resumable from its first moment: a stop before the first episode ends (or a
+  // kill) leaves a checkpoint at step 0, not a folder that --resume cannot continue.
+  if (!opt.resume) save_last();
+
   // ---- The evaluation protocol (docs/evaluation.md) on the online network.
   bool reached = false;  // eval.stop_at_target and the target score was reached
   auto evaluate_now = [&](std::int64_t due_step) {

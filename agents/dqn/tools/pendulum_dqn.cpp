@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/dqn/bench.hpp"
@@ -53,7 +54,7 @@ dqn::RunConfig config_of_checkpoint(const v1::DqnCheckpoint& ck, const fs::path&
 }
 
 int cmd_train(const std::string& config, const std::string& run_dir, const std::string& resume,
-              std::int64_t stop_after, const Common& common) {
+              std::int64_t stop_after, const Common& common, const experiment::StopSignal& stop) {
   dqn::TrainOptions opt;
   if (!resume.empty()) {
     opt.resume = true;
@@ -67,7 +68,6 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
     opt.config = load(config, common);
   }
   opt.stop_after_steps = stop_after;
-  experiment::StopSignal stop;
   opt.interrupt = &stop.flag();
   const auto r = dqn::train(opt);
   if (!r.complete) {
@@ -115,11 +115,11 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
   return 0;
 }
 
-int cmd_run(const std::string& checkpoint, const std::string& config, int episodes, const Common& common) {
+int cmd_run(const std::string& checkpoint, const std::string& config, int episodes, const Common& common,
+            const experiment::StopSignal& stop) {
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  experiment::StopSignal stop;
   const std::atomic<bool>& g_interrupt = stop.flag();
   auto env = env::make_environment(rc.env);
   nn::Vector a, b;
@@ -226,10 +226,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // train and run turn Ctrl-C into a stop request from here on, before any file or socket exists
+  // (eval and bench keep the default: Ctrl-C ends them at once).
+  std::optional<experiment::StopSignal> stop;
+  if (*train || *run) stop.emplace();
   try {
-    if (*train) return cmd_train(config, run_dir, resume, stop_after, common);
+    if (*train) return cmd_train(config, run_dir, resume, stop_after, common, *stop);
     if (*eval) return cmd_eval(checkpoint, config, theta0_deg, trajectory, json, common);
-    if (*run) return cmd_run(checkpoint, config, episodes, common);
+    if (*run) return cmd_run(checkpoint, config, episodes, common, *stop);
     if (*bench) {
       fmt::print("{}\n", dqn::run_bench(bench_opt));
       return 0;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -83,6 +84,19 @@ struct SecureSocket {
   zmq::socket_t monitor;
 };
 
+// A signal (Ctrl-C) during the wait is no error: the program's handler has recorded the stop
+// request, which the caller acts on at its next step. The request is on its way and only the reply
+// says whether the plant moved, so a reply is still awaited (the deadline still holds).
+int poll_through_signals(std::vector<zmq::pollitem_t>& items, std::chrono::milliseconds timeout) {
+  try {
+    return zmq::poll(items, timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EINTR) throw;
+    for (auto& item : items) item.revents = 0;
+    return -1;
+  }
+}
+
 }  // namespace
 
 CurveKeys CurveKeys::from_files(const std::string& server_pub_file, const std::string& client_key_file) {
@@ -158,7 +172,7 @@ struct LliClient::Impl {
           deadline - std::chrono::steady_clock::now());
       std::vector<zmq::pollitem_t> items{{socket.handle(), 0, ZMQ_POLLIN, 0},
                                          {link->monitor.handle(), 0, ZMQ_POLLIN, 0}};
-      if (left.count() <= 0 || zmq::poll(items, left) == 0)
+      if (left.count() <= 0 || poll_through_signals(items, left) == 0)
         throw LliError(-1, "TIMEOUT",
                        "no reply from pendulum-lli at " + endpoint + " within " +
                            std::to_string(timeout_ms) + " ms (is the daemon running?)");
@@ -353,7 +367,7 @@ LliObserver::~LliObserver() = default;
 std::optional<RemoteObservation> LliObserver::next(int timeout_ms) {
   std::vector<zmq::pollitem_t> items{{impl_->link.socket.handle(), 0, ZMQ_POLLIN, 0},
                                      {impl_->link.monitor.handle(), 0, ZMQ_POLLIN, 0}};
-  if (zmq::poll(items, std::chrono::milliseconds(timeout_ms)) == 0) return std::nullopt;
+  if (poll_through_signals(items, std::chrono::milliseconds(timeout_ms)) <= 0) return std::nullopt;
   if (items[1].revents & ZMQ_POLLIN) impl_->link.check(impl_->endpoint, impl_->curve_on);
   zmq::message_t msg;
   if (!impl_->link.socket.recv(msg, zmq::recv_flags::dontwait)) return std::nullopt;
