@@ -27,6 +27,9 @@ ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 sys.path.insert(0, os.path.join(ROOT, "proto", "python"))
 import pendulum_lli as lli  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paper_labels import paper_label  # noqa: E402
+
 STATIC = os.path.join(ROOT, "scripts", "dashboard")
 PAPER = os.path.join(ROOT, "data", "paper")
 EPISODE_STEPS = 800
@@ -193,7 +196,7 @@ def paper_curves(study, value):
             if matches(r):
                 scores[int(r["train_step"])].append(float(r["episode_return"]) / EPISODE_STEPS)
     ts = sorted(scores)
-    return {"label": f"authors, {study} = {value}",
+    return {"label": paper_label(study, value),
             "learning": [[s, round(v, 5)] for s, v in zip(steps, moving_average(ret))],
             "inference": [[t, round(sum(scores[t]) / len(scores[t]), 5)] for t in ts]}
 

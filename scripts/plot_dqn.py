@@ -23,6 +23,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paper_labels import paper_label  # noqa: E402
+
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 PAPER = os.path.join(ROOT, "data", "paper")
 EPISODE_STEPS = 800
@@ -98,8 +101,8 @@ def main():
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     if len(ps):
-        ax1.plot(ps, moving_average(pr), color="0.5", lw=1.5, label=f"authors ({a.paper_study} {value})")
-        ax2.plot(pts, psc, "o-", color="0.5", ms=3, lw=1.5, label="authors")
+        ax1.plot(ps, moving_average(pr), color="0.5", lw=1.5, label=paper_label(a.paper_study, value))
+        ax2.plot(pts, psc, "o-", color="0.5", ms=3, lw=1.5, label=paper_label(a.paper_study, value))
     for d, r in runs:
         name = os.path.basename(os.path.normpath(d))
         ax1.plot(r["steps"], moving_average(r["return"]), lw=1.2, label=name)

@@ -40,3 +40,7 @@ if(TARGET pendulum-dqn)
   set_tests_properties("python: dashboard in a real browser (live angle, curves, fault)"
                        PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
 endif()
+
+add_test(NAME "python: plots label the authors' curves readably (paper, 12 V)"
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/plot_labels_test.py ${PENDULUM_SOURCE_ROOT})
+set_tests_properties("python: plots label the authors' curves readably (paper, 12 V)" PROPERTIES ENVIRONMENT "${_env}")
