@@ -42,3 +42,4 @@ dqn:
   total_timesteps: 60000
   threads: 0
   target_cache: true
+  checkpoint_every_steps: 5000   # last.pb (the resumable state) at the first episode end after N more steps; also on Ctrl-C

@@ -38,3 +38,4 @@ dqn:
   total_timesteps: 150000
   threads: 0                     # auto: 2 shards at this batch size
   target_cache: true             # exact; saves one of the four big GEMMs per step
+  checkpoint_every_steps: 5000   # last.pb (the resumable state) at the first episode end after N more steps; also on Ctrl-C

@@ -96,10 +96,16 @@ def compare_trajectory(policy, path, tie=1e-4):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("checkpoint")
-    ap.add_argument("--proto-dir", help="folder holding pendulum/v1/dqn_checkpoint_pb2.py (BUILD/python)")
-    ap.add_argument("--trajectory", help="CSV from `pendulum-dqn eval --trajectory`")
+    ap = argparse.ArgumentParser(
+        description="Load a pendulum-dqn checkpoint (best.pb / last.pb) with python3-protobuf and numpy, print "
+                    "its network shape, training step and score, and optionally re-check a trajectory's actions.",
+        epilog="Example: scripts/dqn_checkpoint.py runs/paper-12V/best.pb --trajectory traj.csv (exit 1 if an "
+               "action differs from the C++ policy's, ties within 1e-4 excepted).")
+    ap.add_argument("checkpoint", help="RUN/best.pb or RUN/last.pb")
+    ap.add_argument("--proto-dir", help="folder holding pendulum/v1/dqn_checkpoint_pb2.py (default: BUILD/python "
+                                        "found beside the script, else the installed module)")
+    ap.add_argument("--trajectory", help="CSV from `pendulum-dqn eval --trajectory` whose actions to re-compute "
+                                         "(default: none)")
     a = ap.parse_args()
     policy = load(a.checkpoint, a.proto_dir)
     m = policy.message

@@ -2,7 +2,7 @@
 set(PENDULUM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(PENDULUM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
 # Every folder is listed: a missing one is a configure error, never a silently skipped suite.
-foreach(component sim proto lli agents qlearn dqn baseline rig systemd studies sweep reliability package gpio-sim)
+foreach(component sim proto lli agents qlearn dqn baseline cli rig systemd studies sweep reliability package gpio-sim)
   add_subdirectory(${component})
 endforeach()
 

@@ -1,10 +1,59 @@
 #include "pendulum/base/config.hpp"
 
+#include <algorithm>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 namespace pendulum::base {
+namespace {
 
-YAML::Node load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+// (file, dotted key) -> where the value came from, for every override applied by load_config.
+std::mutex g_origins_mutex;
+std::map<std::pair<std::string, std::string>, std::string> g_origins;
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string nearest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const auto& c : candidates) {
+    // A missing or extra suffix ("timeout" for "timeout_ms") counts as one edit.
+    const bool affix = word.size() >= 3 && c.size() >= 3 && (c.rfind(word, 0) == 0 || word.rfind(c, 0) == 0);
+    const std::size_t d = affix ? 1 : edit_distance(word, c);
+    if (d < best_distance) best_distance = d, best = c;
+  }
+  return best;
+}
+
+std::string override_origin(const std::string& file, const std::string& path) {
+  std::lock_guard lock(g_origins_mutex);
+  const auto it = g_origins.find({file, path});
+  if (it != g_origins.end()) return it->second;
+  // An override that made a whole section ("--set nosuch.key=1") is the origin of that section.
+  for (auto i = g_origins.lower_bound({file, path + "."});
+       i != g_origins.end() && i->first.first == file && i->first.second.rfind(path + ".", 0) == 0; ++i)
+    return i->second;
+  return "";
+}
+
+YAML::Node load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides,
+                       const std::vector<std::string>& origins) {
   const std::string file = path.string();
   YAML::Node root;
   try {
@@ -15,10 +64,12 @@ YAML::Node load_config(const std::filesystem::path& path, const std::vector<std:
     throw ConfigError(file + ": " + e.what());
   }
   if (!root.IsMap()) throw ConfigError(file + ": the top level must be a mapping");
-  for (const auto& o : overrides) {
+  for (std::size_t k = 0; k < overrides.size(); ++k) {
+    const std::string& o = overrides[k];
+    const std::string origin = k < origins.size() ? origins[k] : "--set " + o;
     const auto eq = o.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw ConfigError("override '" + o + "': expected key.path=value");
+      throw ConfigError(origin + ": expected key.path=value");
     std::vector<std::string> parts;
     std::stringstream in(o.substr(0, eq));
     for (std::string part; std::getline(in, part, '.');) parts.push_back(part);
@@ -26,7 +77,11 @@ YAML::Node load_config(const std::filesystem::path& path, const std::vector<std:
     try {
       value = YAML::Load(o.substr(eq + 1));
     } catch (const YAML::Exception& e) {
-      throw ConfigError("override '" + o + "': " + e.what());
+      throw ConfigError(origin + ": " + e.what());
+    }
+    {
+      std::lock_guard lock(g_origins_mutex);
+      g_origins[{file, o.substr(0, eq)}] = origin;
     }
     // yaml-cpp nodes are handles: walk with fresh handles so that no parent is rebound.
     std::vector<YAML::Node> chain{root};
@@ -37,7 +92,7 @@ YAML::Node load_config(const std::filesystem::path& path, const std::vector<std:
         next = chain.back()[parts[i]];
       }
       if (!next.IsMap())
-        throw ConfigError("override '" + o + "': '" + parts[i] + "' is not a section");
+        throw ConfigError(origin + ": '" + parts[i] + "' is not a section");
       chain.push_back(next);
     }
     chain.back()[parts.back()] = value;
@@ -57,6 +112,9 @@ std::string ConfigSection::key_path(const std::string& key) const {
 }
 
 void ConfigSection::fail(const std::string& key, const std::string& message) const {
+  const std::string origin = override_origin(file_, key_path(key));
+  if (!origin.empty())
+    throw ConfigError(origin + " (command line): key '" + key_path(key) + "' " + message);
   throw ConfigError(file_ + ": key '" + key_path(key) + "' " + message);
 }
 
@@ -84,12 +142,22 @@ ConfigSection ConfigSection::child(const std::string& key) {
 
 void ConfigSection::finish() const {
   if (!node_.IsDefined() || !node_.IsMap()) return;
-  std::string unknown;
+  const std::vector<std::string> known(read_->begin(), read_->end());
+  std::string from_file, from_command_line;
   for (const auto& kv : node_) {
     const auto k = kv.first.as<std::string>();
-    if (!read_->count(k)) unknown += (unknown.empty() ? "'" : ", '") + key_path(k) + "'";
+    if (read_->count(k)) continue;
+    const std::string suggestion = nearest(k, known);
+    const std::string hint = suggestion.empty() ? "" : " (did you mean '" + key_path(suggestion) + "'?)";
+    const std::string origin = override_origin(file_, key_path(k));
+    if (!origin.empty())
+      from_command_line +=
+          (from_command_line.empty() ? "" : "; ") + origin + " (command line): unknown key '" + key_path(k) + "'" + hint;
+    else
+      from_file += (from_file.empty() ? "'" : ", '") + key_path(k) + "'" + hint;
   }
-  if (!unknown.empty()) throw ConfigError(file_ + ": unknown key(s) " + unknown);
+  if (!from_command_line.empty()) throw ConfigError(from_command_line);
+  if (!from_file.empty()) throw ConfigError(file_ + ": unknown key(s) " + from_file);
 }
 
 }  // namespace pendulum::base

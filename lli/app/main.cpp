@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "bench.hpp"
+#include "pendulum/base/exit_codes.hpp"
 #include "pendulum/lli/server.hpp"
 #include "pendulum/lli/supervisor.hpp"
 #include "pendulum/lli/twin.hpp"
@@ -60,10 +61,10 @@ std::unique_ptr<pendulum::lli::Backend> make_backend(const pendulum::lli::Settin
 #endif
 }
 
-int serve(const std::string& config_file, std::vector<std::string> overrides,
-          const std::string& ready_file) {
+int serve(const std::string& config_file, const std::vector<std::string>& overrides,
+          const std::vector<std::string>& origins, const std::string& ready_file) {
   using namespace pendulum::lli;
-  Settings settings = read_settings(load_config_file(config_file, overrides), config_file);
+  Settings settings = read_settings(load_config_file(config_file, overrides, origins), config_file);
   settings.server.ready_file = ready_file;
   settings.daemon.build_version = PENDULUM_VERSION;
   spdlog::set_level(spdlog::level::from_str(settings.log_level));
@@ -109,33 +110,50 @@ int main(int argc, char** argv) {
   std::string config_file;
   std::vector<std::string> overrides;
   std::string mode, control, telemetry, backend, log_level, ready_file;
-  app.add_option("--config", config_file, "YAML settings (e.g. config/lli-sim.yaml)");
-  app.add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
-  app.add_option("--mode", mode, "lockstep | real_time (= --set mode=...)");
-  app.add_option("--backend", backend, "twin | rig (= --set backend=...)");
-  app.add_option("--control", control, "control endpoint (= --set control.endpoint=...)");
-  app.add_option("--telemetry", telemetry, "telemetry endpoint (= --set telemetry.endpoint=...)");
-  app.add_option("--log-level", log_level, "trace | debug | info | warn | error (= --set log.level=...)");
+  app.add_option("--config", config_file,
+                 "YAML settings, e.g. config/lli-sim.yaml (REQUIRED to serve; not for bench and keygen)");
+  app.add_option("--set", overrides, "override a setting KEY=VALUE (repeatable), e.g. --set lease.timeout_ms=10000");
+  app.add_option("--mode", mode, "lockstep | real_time (= --set mode=...; default: the file's, else lockstep)");
+  app.add_option("--backend", backend, "twin | rig (= --set backend=...; default: the file's, else twin)");
+  app.add_option("--control", control,
+                 "control endpoint tcp://ADDRESS:PORT (port * = any free one), ipc://PATH (= --set "
+                 "control.endpoint=...; default: the file's, else tcp://127.0.0.1:10010)");
+  app.add_option("--telemetry", telemetry,
+                 "telemetry endpoint, same forms (= --set telemetry.endpoint=...; default: the file's, else "
+                 "tcp://127.0.0.1:10011)");
+  app.add_option("--log-level", log_level,
+                 "trace | debug | info | warn | error (= --set log.level=...; default: the file's, else info)");
   app.add_option("--ready-file", ready_file,
-                 "once bound, write the actual endpoints here (useful with port '*')");
+                 "once bound, write the actual endpoints here, useful with port '*' (default: none)");
+  app.footer("Exit codes: 0 ok (also after SIGTERM/SIGINT: the daemon's normal stop), 1 runtime failure, 2 usage "
+             "or configuration error.\n"
+             "Example: pendulum-lli --config config/lli-sim.yaml --control tcp://127.0.0.1:10010");
   pendulum::lli::BenchOptions bench;
   CLI::App* bench_cmd = app.add_subcommand(
       "bench", "lockstep round trips over tcp loopback and ipc:// (median, p99, steps/s)");
-  bench_cmd->add_option("--steps", bench.steps, "round trips per transport")->check(CLI::PositiveNumber);
+  bench_cmd->add_option("--steps", bench.steps, "round trips per transport")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   bench_cmd->add_option("--endpoint", bench.endpoint,
-                        "measure a running daemon at this endpoint instead of an in-process one");
+                        "measure a running daemon at this endpoint (default: in-process daemons)");
+  bench_cmd->footer("Example: pendulum-lli bench --steps 20000");
   std::string key_prefix;
   bool force = false;
   CLI::App* keygen_cmd = app.add_subcommand(
       "keygen", "make a CURVE key pair: PREFIX.key (secret, mode 0600) and PREFIX.pub (give this "
                 "one to the other side; append a client's to controller_keys or observer_keys)");
-  keygen_cmd->add_option("prefix", key_prefix, "e.g. keys/server or keys/alice")->required();
+  keygen_cmd->add_option("prefix", key_prefix,
+                         "e.g. keys/server or keys/alice (relative to the working directory; missing folders "
+                         "are created)")->required();
   keygen_cmd->add_flag("--force", force, "overwrite existing key files");
+  keygen_cmd->footer("Example: pendulum-lli keygen keys/server");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return pendulum::base::exit_for_parse_error(app, e, argc, argv);
   }
+  // Where each override came from, so that a bad value blames the option, not the file.
+  std::vector<std::string> origins;
+  for (const auto& o : overrides) origins.push_back("--set " + o);
   try {
     if (*bench_cmd) return pendulum::lli::run_bench(bench);
     if (*keygen_cmd) {
@@ -147,20 +165,25 @@ int main(int argc, char** argv) {
     }
     if (config_file.empty()) {
       std::fprintf(stderr, "pendulum-lli: --config FILE is required (see --help)\n");
-      return 2;
+      return pendulum::base::kExitUsage;
     }
-    if (!mode.empty()) overrides.push_back("mode=" + mode);
-    if (!backend.empty()) overrides.push_back("backend=" + backend);
-    if (!control.empty()) overrides.push_back("control.endpoint=\"" + control + "\"");
-    if (!telemetry.empty()) overrides.push_back("telemetry.endpoint=\"" + telemetry + "\"");
-    if (!log_level.empty()) overrides.push_back("log.level=" + log_level);
-    return serve(config_file, overrides, ready_file);
+    const auto option = [&](const std::string& name, const std::string& value, const std::string& key) {
+      if (value.empty()) return;
+      overrides.push_back(key + "=\"" + value + "\"");
+      origins.push_back(name + " " + value);
+    };
+    option("--mode", mode, "mode");
+    option("--backend", backend, "backend");
+    option("--control", control, "control.endpoint");
+    option("--telemetry", telemetry, "telemetry.endpoint");
+    option("--log-level", log_level, "log.level");
+    return serve(config_file, overrides, origins, ready_file);
   } catch (const pendulum::lli::ConfigError& e) {
     std::fprintf(stderr, "pendulum-lli: %s\n", e.what());
-    return 2;
+    return pendulum::base::kExitUsage;
   } catch (const std::exception& e) {
     // The Daemon's destructor has already put the motor at 0 V by the time we get here.
     std::fprintf(stderr, "pendulum-lli: %s\n", e.what());
-    return 1;
+    return pendulum::base::kExitFailure;
   }
 }

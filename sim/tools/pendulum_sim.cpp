@@ -19,13 +19,32 @@ namespace sim = pendulum::sim;
 
 namespace {
 
+std::string parameter_list() {
+  std::string out;
+  for (const auto& n : sim::parameter_names()) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
 sim::Parameters make_parameters(const std::string& model, const std::vector<std::string>& sets) {
   sim::Parameters p = model == "basic" ? sim::basic_model_parameters() : sim::Parameters{};
   p.model = sim::parse_model_kind(model);
   for (const auto& kv : sets) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw std::invalid_argument("--set '" + kv + "': expected name=value");
-    sim::set_parameter(p, kv.substr(0, eq), std::stod(kv.substr(eq + 1)));
+    const std::string name = kv.substr(0, eq), text = kv.substr(eq + 1);
+    const auto& names = sim::parameter_names();
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      throw std::invalid_argument("--set '" + kv + "': no parameter '" + name + "' (parameters: " + parameter_list() + ")");
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != text.size())
+      throw std::invalid_argument("--set '" + kv + "': '" + text + "' is not a number");
+    sim::set_parameter(p, name, value);
   }
   sim::validate(p);
   return p;
@@ -153,6 +172,8 @@ int replay(const std::string& path, bool one_step, const std::string& out_path, 
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-sim: the simulated cart-pendulum of Israilov et al. 2023"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 replay beyond --tolerance, 2 usage or input error.\n"
+             "Example: pendulum-sim rollout --set U=4.7 --steps 800 -o rollout.csv");
 
   auto* roll = app.add_subcommand("rollout", "simulate from a start state and write the trajectory CSV");
   std::string model = "full", start = "0,0,0,0", policy = "bang-bang", actions, out;
@@ -160,13 +181,14 @@ int main(int argc, char** argv) {
   int steps = 800;
   std::uint64_t seed = 1;
   roll->add_option("--model", model, "full | basic")->capture_default_str();
-  roll->add_option("--set", sets, "model parameter override name=value (e.g. U=4.7, f_c=0)");
+  roll->add_option("--set", sets, "model parameter NAME=VALUE (repeatable), e.g. U=4.7, f_c=0; names: " + parameter_list());
   roll->add_option("--start", start, "start state x,xdot,theta,thetadot")->capture_default_str();
   roll->add_option("--steps", steps, "number of dt steps")->capture_default_str()->check(CLI::NonNegativeNumber);
   roll->add_option("--policy", policy, "zero | bang-bang | random | actions")->capture_default_str();
-  roll->add_option("--actions", actions, "with --policy actions: comma-separated -1/0/1");
+  roll->add_option("--actions", actions, "with --policy actions: comma-separated -1/0/1 (default: none)");
   roll->add_option("--seed", seed, "seed of the random policy")->capture_default_str();
   roll->add_option("-o,--out", out, "output CSV (default: standard output)");
+  roll->footer("Example: pendulum-sim rollout --model basic --set U=8.47 --start 0,0,0.1,0 --policy zero");
 
   auto* rep = app.add_subcommand("replay", "replay a reference trajectory CSV and write ours in the same format");
   std::string ref_path, rep_out;
@@ -175,7 +197,8 @@ int main(int argc, char** argv) {
   rep->add_option("reference", ref_path, "CSV in the format of the reference solutions")->required();
   rep->add_flag("--one-step", one_step, "restart every step from the reference row");
   rep->add_option("-o,--out", rep_out, "output CSV (default: standard output)");
-  rep->add_option("--tolerance", tolerance, "exit 1 if any component's error exceeds this");
+  rep->add_option("--tolerance", tolerance, "exit 1 if any component's error exceeds this (default: 0, no check)");
+  rep->footer("Example: pendulum-sim replay tests/data/reference/sim/free_swing_10deg.csv --tolerance 1e-6");
 
   std::string integrator = "switched";
   for (auto* sub : {roll, rep})
@@ -183,7 +206,13 @@ int main(int argc, char** argv) {
                     "full model: switched (default) | dormand-prince (the former integrator, for comparison)")
         ->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  // Exit codes as every program of the project (README): 0 ok, 1 failure (replay beyond
+  // --tolerance), 2 usage or input error (CLI11's own 1xx codes included).
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     const sim::Integrator method = sim::parse_integrator(integrator);
     const sim::IntegratorTolerance tol =

@@ -115,7 +115,7 @@ TEST_CASE("agents: the run folder: start refuses a run, resume cuts the CSVs bac
     std::ofstream(d / "state.bin") << kept.learning << " " << kept.inference;
     run.write_summary(experiment::Json().set("best_score", 0.75));
   }
-  CHECK_THROWS_WITH(experiment::RunFolder::start(d, "state.bin"), Catch::Contains("already holds a run"));
+  CHECK_THROWS_WITH(experiment::RunFolder::start(d, "state.bin"), Catch::Contains("already holds a complete run"));
   std::uint64_t l = 0, i = 0;
   std::ifstream(d / "state.bin") >> l >> i;
   {

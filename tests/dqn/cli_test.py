@@ -88,9 +88,11 @@ check(pl.returncode == 0 and os.path.getsize(png) > 10000, "plot_dqn.py writes a
 
 # Resume of a finished run, bad config, bad checkpoint: clear errors, no crash.
 p = run("train", "--resume", rd, expect=2)
-check("already has" in p.stderr, "resuming a finished run is refused")
+check("the run is complete" in p.stderr and "--set dqn.total_timesteps=N" in p.stderr,
+      "resuming a finished run is refused, saying how to extend it")
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad"), "--set", "dqn.gama=0.9", expect=2)
-check("dqn.gama" in p.stderr and "tiny.yaml" in p.stderr, "unknown key named with its file")
+check("--set dqn.gama=0.9 (command line)" in p.stderr and "did you mean 'dqn.gamma'?" in p.stderr,
+      "an unknown key given with --set is blamed on the command line, with the nearest key")
 p = run("eval", "--checkpoint", os.path.join(rd, "learning.csv"), expect=2)
 check("learning.csv" in p.stderr, "a non-checkpoint is refused with its name")
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "r2"), "--env", "bogus://x", expect=2)

@@ -247,7 +247,7 @@ TEST_CASE("dqn: a finished run folder is not overwritten") {
   opt.config = tiny({"dqn.total_timesteps=300", "eval.every_steps=0"});
   opt.run_dir = dir;
   REQUIRE(dqn::train(opt).complete);
-  CHECK_THROWS_WITH(dqn::train(opt), Catch::Contains("already holds a run"));
+  CHECK_THROWS_WITH(dqn::train(opt), Catch::Contains("already holds a complete run"));
   fs::remove_all(dir);
 }
 

@@ -145,7 +145,7 @@ class ResumeCase(StudyCase):
         for label in ("12", "5.9"):  # interrupted after ~1500 steps: last.pb, no summary.json
             p = subprocess.run([*jobs[label].argv, "--stop-after-steps", "1500"], cwd=ROOT,
                                capture_output=True, text=True, timeout=300)
-            self.assertEqual(p.returncode, 3, p.stderr)
+            self.assertEqual(p.returncode, 0, p.stderr)  # stopped as asked: not an error
             self.assertTrue((self.out / "tiny" / jobs[label].value.slug / "seed3" / "last.pb").is_file())
         # One through the runner's own pool, one through the shell line GNU parallel and Slurm run.
         self.sweep("run", str(self.study), "--values", "12", "-j", "1")

@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <vector>
 
+#include "pendulum/base/exit_codes.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/baseline/run.hpp"
 #include "pendulum/experiment/run_folder.hpp"
@@ -30,12 +32,13 @@ int run_eval(const std::filesystem::path& config, const std::vector<std::string>
              const std::string& env_override, const std::filesystem::path& run_dir,
              const std::filesystem::path& trajectory_path) {
   using namespace pendulum;
+  experiment::StopSignal stop;  // first: Ctrl-C from here on is a stop request
   auto cfg = baseline::read_run_config(config, sets);
   if (!env_override.empty()) cfg.env.endpoint = env_override;
+  cfg.env.client_name = experiment::client_name("pendulum-baseline eval", run_dir);
   baseline::Controller controller(cfg.env.parameters, cfg.settings);
   auto env = env::make_environment(cfg.env);
 
-  experiment::StopSignal stop;
   const auto t0 = Clock::now();
   std::vector<experiment::TrajectoryRow> rows;
   const auto result = baseline::evaluate(controller, *env, cfg.eval,
@@ -43,11 +46,12 @@ int run_eval(const std::filesystem::path& config, const std::vector<std::string>
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (result.interrupted) {
     std::cerr << "pendulum-baseline: interrupted; no summary written\n";
-    return 130;
+    return base::kExitInterrupted;
   }
   for (std::size_t i = 0; i < result.episodes.size(); ++i) {
     const auto& e = result.episodes[i];
-    std::printf("episode %d  theta0 %+.4f rad  return %.4f  length %d  under LQR %d steps\n", e.index, e.theta0,
+    std::printf("episode %d  theta0 %+8.3f°  return %.4f  length %d  under LQR %d steps\n", e.index,
+                e.theta0 * 180.0 / M_PI,
                 e.normalised_return, e.length, result.balance_steps[i]);
   }
   std::printf("score %.4f (mean normalised return over %zu episodes), K = [%.4g %.4g %.4g %.4g]\n",
@@ -97,27 +101,33 @@ int run_bench(const std::filesystem::path& config, const std::vector<std::string
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-baseline: energy swing-up + LQR balance, scored like the RL agents"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
+             "Example: pendulum-baseline eval --config config/baseline.yaml --run-dir runs/baseline");
   std::filesystem::path config, run_dir, trajectory;
   std::vector<std::string> sets;
   std::string env_override;
 
   auto* ev = app.add_subcommand("eval", "run the evaluation protocol and write a run folder");
   ev->add_option("--config", config, "agent YAML (seed, model, task, env, eval, baseline)")->required();
-  ev->add_option("--run-dir", run_dir, "write inference.csv and summary.json here");
-  ev->add_option("--set", sets, "override key.path=value")->take_all();
-  ev->add_option("--env", env_override, "local or tcp://host:port (overrides env.endpoint)");
-  ev->add_option("--trajectory", trajectory, "write every step of every episode to this CSV");
+  ev->add_option("--run-dir", run_dir, "write inference.csv, plant.yaml and summary.json here (default: none)");
+  ev->add_option("--set", sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
+      ->take_all();
+  ev->add_option("--env", env_override, "local or tcp://host:port (default: the configuration's env.endpoint)");
+  ev->add_option("--trajectory", trajectory, "write every step of every episode to this CSV (default: none)");
+  ev->footer("Example: pendulum-baseline eval --config config/baseline.yaml --set model.U=5.9 --run-dir runs/b59");
 
   auto* bench = app.add_subcommand("bench", "time the gain design and one control step");
   bench->add_option("--config", config, "agent YAML (default: built-in settings)");
-  bench->add_option("--set", sets, "override key.path=value")->take_all();
+  bench->add_option("--set", sets, "override a configuration key KEY=VALUE (repeatable)")->take_all();
+  bench->footer("Example: pendulum-baseline bench --config config/baseline.yaml");
 
-  CLI11_PARSE(app, argc, argv);
   try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return pendulum::base::exit_for_parse_error(app, e, argc, argv);
+  }
+  return pendulum::base::run_program("pendulum-baseline", [&] {
     if (*ev) return run_eval(config, sets, env_override, run_dir, trajectory);
     return run_bench(config, sets);
-  } catch (const std::exception& e) {
-    std::cerr << "pendulum-baseline: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
 
 namespace pendulum::dqn {
@@ -70,15 +71,24 @@ void write_checkpoint(const std::filesystem::path& path, const v1::DqnCheckpoint
 }
 
 v1::DqnCheckpoint read_checkpoint(const std::filesystem::path& path) {
+  // A wrong file is the caller's input: ConfigError (exit 2), not a runtime failure.
+  if (std::filesystem::is_directory(path))
+    throw base::ConfigError(path.string() + ": a folder, not a checkpoint; give a file in it: " +
+                            (path / "best.pb").string() + " (the best network) or " + (path / "last.pb").string() +
+                            " (the latest)");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open the checkpoint");
+  if (!in) throw base::ConfigError(path.string() + ": cannot open the checkpoint");
   std::stringstream ss;
   ss << in.rdbuf();
+  if (ss.str().empty()) throw base::ConfigError(path.string() + ": an empty file, not a checkpoint");
   v1::DqnCheckpoint c;
   if (!c.ParseFromString(ss.str()))
-    throw std::runtime_error(path.string() + ": not a pendulum.v1.DqnCheckpoint (corrupt or wrong file)");
+    throw base::ConfigError(path.string() + ": not a pendulum.v1.DqnCheckpoint (corrupt or wrong file)");
+  if (c.format_version() == 0)
+    throw base::ConfigError(path.string() + ": not a pendulum-dqn checkpoint (no format version: another file, or "
+                            "a corrupt one)");
   if (c.format_version() != kCheckpointFormatVersion)
-    throw std::runtime_error(path.string() + ": checkpoint format version " +
+    throw base::ConfigError(path.string() + ": checkpoint format version " +
                              std::to_string(c.format_version()) + ", this program reads " +
                              std::to_string(kCheckpointFormatVersion));
   return c;

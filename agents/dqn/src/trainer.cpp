@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/dqn/algorithm.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
@@ -43,8 +44,10 @@ TrainResult train(const TrainOptions& opt) {
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
     restore(state, ck, last_pb.string());
     if (dqn.done())
-      throw std::runtime_error(opt.run_dir.string() + ": the run already has its " +
-                               std::to_string(c.total_timesteps) + " steps");
+      throw base::ConfigError(fmt::format(
+          "{}: the run is complete ({} of dqn.total_timesteps = {} steps done). To train it further: "
+          "pendulum-dqn train --resume {} --set dqn.total_timesteps=N (N > {}); for a new run choose another --run-dir",
+          opt.run_dir.string(), k.total_steps, c.total_timesteps, opt.run_dir.string(), k.total_steps));
     folder = experiment::RunFolder::resume(opt.run_dir, opt.run_dir, "last.pb",
                                            {ck.counters().learning_csv_bytes(), ck.counters().inference_csv_bytes()});
   }

@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "pendulum/base/config.hpp"
+#include "pendulum/base/exit_codes.hpp"
 #include "pendulum/dqn/bench.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/config.hpp"
@@ -60,20 +61,32 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
     opt.resume = true;
     opt.run_dir = resume;
     if (!run_dir.empty() && fs::path(run_dir) != fs::path(resume))
-      throw std::runtime_error("--resume DIR continues DIR; do not give a different --run-dir");
-    opt.config = load(config.empty() ? fs::path(resume) / "config.yaml" : fs::path(config), common);
+      throw base::ConfigError("--resume DIR continues DIR; do not give a different --run-dir");
+    const fs::path dir = resume;
+    if (!fs::is_directory(dir)) throw base::ConfigError("--resume " + resume + ": no such folder");
+    if (!fs::exists(dir / "last.pb")) {
+      if (!fs::exists(dir / "config.yaml"))
+        throw base::ConfigError("--resume " + resume + ": not a run folder (no last.pb, no config.yaml); start a "
+                                "run there with: pendulum-dqn train --config FILE --run-dir " + resume);
+      throw base::ConfigError("--resume " + resume + ": the run stopped before its first checkpoint (no last.pb); "
+                              "start it again with: pendulum-dqn train --config " + (dir / "config.yaml").string() +
+                              " --run-dir " + resume);
+    }
+    opt.config = load(config.empty() ? dir / "config.yaml" : fs::path(config), common);
   } else {
-    if (config.empty() || run_dir.empty()) throw std::runtime_error("train needs --config FILE and --run-dir DIR");
+    if (config.empty() || run_dir.empty())
+      throw base::ConfigError("train needs --config FILE and --run-dir DIR (or --resume DIR); see train --help");
     opt.run_dir = run_dir;
     opt.config = load(config, common);
   }
+  opt.config.env.client_name = experiment::client_name("pendulum-dqn train", opt.run_dir);
   opt.stop_after_steps = stop_after;
   opt.interrupt = &stop.flag();
   const auto r = dqn::train(opt);
   if (!r.complete) {
     fmt::print(stderr, "stopped at step {} (episode {}); continue with: pendulum-dqn train --resume {}\n",
                r.total_steps, r.episodes, opt.run_dir.string());
-    return stop.requested() ? 130 : 3;
+    return stop.requested() ? base::kExitInterrupted : base::kExitOk;  // --stop-after-steps: done as asked
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
@@ -85,6 +98,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  rc.env.client_name = experiment::client_name("pendulum-dqn eval", fs::path(checkpoint).parent_path());
   experiment::EvalProtocol protocol = rc.eval;
   if (!theta0_deg.empty()) {
     for (double d : theta0_deg) protocol.explicit_theta0.push_back(d * M_PI / 180.0);
@@ -119,7 +133,8 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
             const experiment::StopSignal& stop) {
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
-  const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
   auto env = env::make_environment(rc.env);
   nn::Vector a, b;
@@ -173,7 +188,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
              returns.size(), rs, inference_us.size(), quantile(inference_us, 0.5), quantile(inference_us, 0.99),
              quantile(inference_us, 1.0), quantile(period_ms, 0.5), quantile(period_ms, 0.99),
              quantile(period_ms, 1.0), g_interrupt.load() ? "true" : "false");
-  return g_interrupt.load() ? 130 : 0;
+  return g_interrupt.load() ? base::kExitInterrupted : base::kExitOk;
 }
 
 }  // namespace
@@ -181,66 +196,83 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-dqn: DQN swing-up agent (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
+             "Example: pendulum-dqn train --config config/dqn-fast.yaml --run-dir runs/fast");
   Common common;
   auto add_common = [&](CLI::App* s) {
-    s->add_option("--set", common.overrides, "override a configuration key, e.g. --set model.U=2.4");
-    s->add_option("--env", common.env, "local (in-process twin) or the daemon, e.g. tcp://127.0.0.1:10010");
+    s->add_option("--set", common.overrides,
+                  "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9, --set seed=3, "
+                  "--set dqn.total_timesteps=300000; keys as in config/dqn-paper.yaml");
+    s->add_option("--env", common.env,
+                  "local (in-process twin) or the daemon's control endpoint, e.g. tcp://127.0.0.1:10010 "
+                  "(default: env.endpoint of the configuration, usually local)");
   };
 
   std::string config, run_dir, resume, checkpoint, trajectory;
   std::int64_t stop_after = -1;
   auto* train = app.add_subcommand("train", "train and write a run folder");
-  train->add_option("--config", config, "agent YAML (config/dqn-paper.yaml, config/dqn-fast.yaml)");
-  train->add_option("--run-dir", run_dir, "run folder to create");
-  train->add_option("--resume", resume, "continue the run in this folder from its last.pb");
+  train->add_option("--config", config,
+                    "agent YAML, e.g. config/dqn-paper.yaml or config/dqn-fast.yaml (REQUIRED unless --resume; "
+                    "with --resume: default DIR/config.yaml)");
+  train->add_option("--run-dir", run_dir, "run folder to create (REQUIRED unless --resume)");
+  train->add_option("--resume", resume,
+                    "continue the run in DIR from its last.pb; a finished run trains on with "
+                    "--set dqn.total_timesteps=N (default: none, a new run)");
   train->add_option("--stop-after-steps", stop_after,
-                    "stop as if interrupted at the first episode end after N steps (tests)");
+                    "stop (checkpointed, exit 0) at the first episode end after N steps in total "
+                    "(default: off; for chunked runs and tests)");
   add_common(train);
+  train->footer("last.pb is written at step 0, every dqn.checkpoint_every_steps steps (default 5000, at an "
+                "episode end) and on Ctrl-C.\n"
+                "Example: pendulum-dqn train --config config/dqn-paper.yaml --run-dir runs/paper-12V "
+                "--env tcp://127.0.0.1:10010");
 
   std::vector<double> theta0_deg;
   bool json = false;
   auto* eval = app.add_subcommand("eval", "run the paper's evaluation protocol on a checkpoint");
-  eval->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  eval->add_option("--checkpoint", checkpoint, "RUN/best.pb (the best network) or RUN/last.pb")->required();
   eval->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
-  eval->add_option("--theta0-deg", theta0_deg, "custom start angles [deg] instead of the protocol's")->delimiter(',');
-  eval->add_option("--trajectory", trajectory, "write every step of every episode to this CSV");
+  eval->add_option("--theta0-deg", theta0_deg,
+                   "start angles [deg], comma-separated (default: the protocol's, eval.theta0_deg)")
+      ->delimiter(',');
+  eval->add_option("--trajectory", trajectory, "write every step of every episode to this CSV (default: none)");
   eval->add_flag("--json", json, "one JSON line instead of the table");
   add_common(eval);
+  eval->footer("Example: pendulum-dqn eval --checkpoint runs/paper-12V/best.pb --theta0-deg 10,-10");
 
   int episodes = 1;
   auto* run = app.add_subcommand("run", "drive the daemon in real time with the greedy policy");
-  run->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  run->add_option("--checkpoint", checkpoint, "RUN/best.pb (the best network) or RUN/last.pb")->required();
   run->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
-  run->add_option("--episodes", episodes, "episodes to run (from the task's reset)")->check(CLI::PositiveNumber);
+  run->add_option("--episodes", episodes, "episodes to run (from the task's reset)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   add_common(run);
+  run->footer("Example: pendulum-dqn run --checkpoint runs/paper-12V/best.pb --env tcp://raspberrypi:10010");
 
   dqn::BenchOptions bench_opt;
   auto* bench = app.add_subcommand("bench", "learner speed as one JSON line");
-  bench->add_option("--batch", bench_opt.batches, "batch sizes")->delimiter(',');
-  bench->add_option("--threads", bench_opt.threads, "shards for the update (0 = as training would)");
-  bench->add_option("--seconds", bench_opt.seconds, "measuring time per figure");
+  bench->add_option("--batch", bench_opt.batches, "batch sizes, comma-separated")->delimiter(',')->capture_default_str();
+  bench->add_option("--threads", bench_opt.threads, "shards for the update (0 = as training would)")
+      ->capture_default_str();
+  bench->add_option("--seconds", bench_opt.seconds, "measuring time per figure")->capture_default_str();
   bench->add_flag("--target-cache", bench_opt.target_cache, "also measure with the target cache on");
+  bench->footer("Example: pendulum-dqn bench --batch 64,1024 --seconds 2");
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return base::exit_for_parse_error(app, e, argc, argv);
   }
   // train and run turn Ctrl-C into a stop request from here on, before any file or socket exists
   // (eval and bench keep the default: Ctrl-C ends them at once).
   std::optional<experiment::StopSignal> stop;
   if (*train || *run) stop.emplace();
-  try {
+  return base::run_program("pendulum-dqn", [&] {
     if (*train) return cmd_train(config, run_dir, resume, stop_after, common, *stop);
     if (*eval) return cmd_eval(checkpoint, config, theta0_deg, trajectory, json, common);
     if (*run) return cmd_run(checkpoint, config, episodes, common, *stop);
-    if (*bench) {
-      fmt::print("{}\n", dqn::run_bench(bench_opt));
-      return 0;
-    }
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "pendulum-dqn: {}\n", e.what());
-    return 2;
-  }
-  return 0;
+    fmt::print("{}\n", dqn::run_bench(bench_opt));
+    return 0;
+  });
 }

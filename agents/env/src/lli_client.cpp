@@ -379,8 +379,9 @@ std::optional<RemoteObservation> LliObserver::next(int timeout_ms) {
 
 // ---- plant ----
 
-RemotePlant::RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed)
-    : client_(endpoint, timeout_ms, "pendulum-agent"), info_(client_.hello()),
+RemotePlant::RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed,
+                         std::string client_name)
+    : client_(endpoint, timeout_ms, std::move(client_name)), info_(client_.hello()),
       pending_seed_(noise_seed) {}
 
 sim::State RemotePlant::reset(const sim::State& start) {

@@ -51,7 +51,8 @@ std::unique_ptr<Environment> make_environment(const EnvironmentSpec& spec) {
   }
   if (daemon_endpoint(spec.endpoint)) {
     // The daemon's own model and action noise apply; its twin is reseeded like the local one.
-    auto plant = std::make_unique<RemotePlant>(spec.endpoint, spec.timeout_ms, spec.seed ^ kPlantSeedMix);
+    auto plant = std::make_unique<RemotePlant>(spec.endpoint, spec.timeout_ms, spec.seed ^ kPlantSeedMix,
+                                              spec.client_name);
     const RemoteInfo info = plant->info();
     const Capabilities caps{info.arbitrary_reset, info.lockstep, info.model.has_value(), false};
     return std::make_unique<Environment>(spec, std::move(plant), caps, info.model,

@@ -33,11 +33,15 @@ std::string quoted(const std::string& s) {
 }
 
 void refuse_existing_run(const fs::path& dir, const std::string& checkpoint_name) {
-  for (const std::string f : {std::string("summary.json"), checkpoint_name})
-    if (fs::exists(dir / f))
-      throw base::ConfigError(fmt::format(
-          "{} already holds a run ({} exists); continue it with --resume {} or choose another --run-dir",
-          dir.string(), f, dir.string()));
+  if (fs::exists(dir / "summary.json"))
+    throw base::ConfigError(fmt::format(
+        "{} already holds a complete run (summary.json exists); to train it further use --resume {} with a larger "
+        "total (e.g. --set dqn.total_timesteps=N, --set qlearning.episodes=N), or choose another --run-dir",
+        dir.string(), dir.string()));
+  if (fs::exists(dir / checkpoint_name))
+    throw base::ConfigError(fmt::format(
+        "{} already holds an unfinished run ({} exists); continue it with --resume {} or choose another --run-dir",
+        dir.string(), checkpoint_name, dir.string()));
 }
 
 void write_all(std::FILE* f, const std::string& s) {
@@ -151,6 +155,12 @@ CsvBytes RunFolder::flush() {
 void RunFolder::write_summary(const Json& summary) {
   flush();
   base::write_file_atomically(dir_ / "summary.json", summary.text());
+}
+
+std::string client_name(const std::string& program, const fs::path& folder_or_file) {
+  fs::path p = folder_or_file.lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p.empty() ? program : program + " " + p.filename().string();
 }
 
 std::string inference_csv_header() { return kInferenceHeader; }

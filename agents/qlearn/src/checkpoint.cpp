@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "pendulum/base/config.hpp"
+
 namespace pendulum::qlearn {
 namespace {
 
@@ -133,9 +135,9 @@ void write_checkpoint(const std::filesystem::path& path, const Agent& agent,
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(name + ": cannot open the checkpoint");
+  if (!in) throw base::ConfigError(name + ": cannot open the checkpoint");
   auto fail = [&](const std::string& why) -> void {
-    throw std::runtime_error(name + ": not a valid pendulum-qlearn checkpoint (" + why + ")");
+    throw base::ConfigError(name + ": not a valid pendulum-qlearn checkpoint (" + why + ")");
   };
   Fnv sum;
   auto read = [&](void* data, std::size_t n, bool checked) {

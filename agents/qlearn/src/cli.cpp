@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "pendulum/base/config.hpp"
+#include "pendulum/base/exit_codes.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
@@ -93,15 +94,21 @@ struct TrainArgs {
 };
 
 int cmd_train(const TrainArgs& a) {
+  experiment::StopSignal stop;  // first: Ctrl-C from here on is a stop request, not the default kill
   const bool resuming = !a.resume.empty();
   const fs::path resume_dir = a.resume;
+  if (resuming && !fs::is_directory(resume_dir)) throw base::ConfigError("--resume " + a.resume + ": no such folder");
+  if (resuming && !fs::exists(resume_dir / "checkpoint.bin"))
+    throw base::ConfigError("--resume " + a.resume + ": not a resumable run folder (no checkpoint.bin in it); start a "
+                            "run with: pendulum-qlearn train --config FILE --run-dir " + a.resume);
   if (!resuming && a.config.empty()) throw base::ConfigError("train: --config FILE is required (or --resume DIR)");
   if (!resuming && a.run_dir.empty()) throw base::ConfigError("train: --run-dir DIR is required");
   const fs::path config_file = !a.config.empty() ? fs::path(a.config) : resume_dir / "config.yaml";
   const fs::path run_dir = !a.run_dir.empty() ? fs::path(a.run_dir) : resume_dir;
   const std::string source = config_file.string();
   const YAML::Node root = base::load_config(config_file, with_env_override(a.sets, a.env));
-  const RunConfig cfg = read_run_config(root, source);
+  RunConfig cfg = read_run_config(root, source);
+  cfg.env.client_name = experiment::client_name("pendulum-qlearn train", run_dir);
 
   // The state: a fresh table, or the checkpoint's (nothing in the folders is touched before the
   // checkpoint has been read and accepted).
@@ -110,8 +117,9 @@ int cmd_train(const TrainArgs& a) {
     restore(agent, read_checkpoint(resume_dir / "checkpoint.bin"), source);
     if (agent.finished())
       throw base::ConfigError(fmt::format(
-          "train --resume: the run in {} has finished its {} episodes; raise qlearning.episodes "
-          "(or total_steps) with --set to train on", resume_dir.string(), cfg.q.episodes));
+          "train --resume: the run in {} is complete ({} episodes). To train it further: pendulum-qlearn train "
+          "--resume {} --set qlearning.episodes=N (N > {}, or raise qlearning.total_steps); for a new run choose "
+          "another --run-dir", resume_dir.string(), cfg.q.episodes, resume_dir.string(), cfg.q.episodes));
   }
   Progress& p = agent.progress();
   experiment::RunFolder run =
@@ -137,7 +145,6 @@ int cmd_train(const TrainArgs& a) {
     write_checkpoint(file, agent, config_text);
   };
 
-  experiment::StopSignal stop;
   TrainHooks h;
   h.run = &run;
   h.log = [&](const std::string& s) { log.line(p.wall_s, s); };
@@ -179,7 +186,7 @@ int cmd_train(const TrainArgs& a) {
   if (!done) {
     log.line(p.wall_s, fmt::format("stopped at episode {}, step {} ({:.3g} steps/s); continue with: pendulum-qlearn "
                                    "train --resume {}", p.episode, p.steps, rate, run_dir.string()));
-    return stop.requested() ? 130 : 0;
+    return stop.requested() ? base::kExitInterrupted : base::kExitOk;
   }
   log.line(p.wall_s, fmt::format("done: {} episodes, {} steps in {:.1f} s ({:.3g} steps/s); best score {:.4f} at "
                                  "step {}, final {:.4f}", p.episode, p.steps, p.wall_s, rate, p.best_score,
@@ -238,6 +245,7 @@ int cmd_eval(const EvalArgs& a) {
     if (!temporary.empty() && m.rfind(temporary.string(), 0) == 0) m = source + m.substr(temporary.string().size());
     throw base::ConfigError(m);
   }
+  cfg.env.client_name = experiment::client_name("pendulum-qlearn eval", fs::path(a.checkpoint).parent_path());
   Agent agent(cfg, make_grid(cfg, source));
   restore(agent, std::move(c), source);
   const EvalResult r = with_environment(cfg, [&](auto& env, auto&) { return agent.evaluate(env); });
@@ -347,45 +355,61 @@ int cmd_bench(const BenchArgs& a) {
 int main_cli(int argc, char** argv) {
   CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
+             "Example: pendulum-qlearn train --config config/qlearning-10bins.yaml --run-dir runs/q10");
 
   TrainArgs ta;
   auto* train = app.add_subcommand("train", "train a Q-table; writes a run folder (summary.json last)");
-  train->add_option("--config", ta.config, "YAML configuration (config/qlearning-*.yaml)");
-  train->add_option("--run-dir", ta.run_dir, "run folder to write (default with --resume: the resumed one)");
-  train->add_option("--set", ta.sets, "override a configuration key, e.g. --set qlearning.episodes=1e6")->take_all();
-  train->add_option("--env", ta.env, "environment: local (default) or the daemon's endpoint tcp://host:port");
-  train->add_option("--resume", ta.resume, "continue the run in DIR from its checkpoint.bin");
+  train->add_option("--config", ta.config,
+                    "YAML configuration, e.g. config/qlearning-10bins.yaml (REQUIRED unless --resume; with --resume: "
+                    "default DIR/config.yaml)");
+  train->add_option("--run-dir", ta.run_dir,
+                    "run folder to write (REQUIRED unless --resume; with --resume: default the resumed one)");
+  train->add_option("--set", ta.sets,
+                    "override a configuration key KEY=VALUE (repeatable), e.g. --set qlearning.episodes=1e6, "
+                    "--set model.U=5.9; keys as in config/qlearning-10bins.yaml")->take_all();
+  train->add_option("--env", ta.env,
+                    "local or the daemon's control endpoint tcp://host:port (default: env.endpoint of the "
+                    "configuration, usually local)");
+  train->add_option("--resume", ta.resume,
+                    "continue the run in DIR from its checkpoint.bin; a finished run trains on with "
+                    "--set qlearning.episodes=N (default: none, a new run)");
   train->add_option("--stop-after-episodes", ta.stop_after_episodes,
-                    "stop (checkpointed, incomplete) after this many episodes in total; for chunked runs and tests");
+                    "stop (checkpointed, incomplete, exit 0) after this many episodes in total (default: off; for "
+                    "chunked runs and tests)");
+  train->footer("checkpoint.bin is written every qlearning.checkpoint_every_steps steps and on Ctrl-C.\n"
+                "Example: pendulum-qlearn train --config config/qlearning-10bins.yaml --run-dir runs/q10");
 
   EvalArgs ea;
   auto* eval = app.add_subcommand("eval", "greedy evaluation of a checkpoint with the paper's protocol (JSON line)");
   eval->add_option("--checkpoint", ea.checkpoint, "checkpoint.bin or qtable_best.bin")->required();
   eval->add_option("--config", ea.config, "configuration (default: the one stored in the checkpoint)");
-  eval->add_option("--set", ea.sets, "override a configuration key")->take_all();
-  eval->add_option("--env", ea.env, "environment: local or tcp://host:port");
-  eval->add_option("--out", ea.out, "also write the episodes as CSV (inference.csv columns)");
+  eval->add_option("--set", ea.sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
+      ->take_all();
+  eval->add_option("--env", ea.env, "local or tcp://host:port (default: the configuration's env.endpoint)");
+  eval->add_option("--out", ea.out, "also write the episodes as CSV, inference.csv columns (default: none)");
+  eval->footer("Example: pendulum-qlearn eval --checkpoint runs/q10/qtable_best.bin");
 
   BenchArgs ba;
   auto* bench = app.add_subcommand("bench", "training steps per second, basic and full model (JSON line, medians)");
-  bench->add_option("--basic-steps", ba.basic_steps, "steps per basic-model run")->check(CLI::PositiveNumber);
-  bench->add_option("--full-steps", ba.full_steps, "steps per full-model run")->check(CLI::PositiveNumber);
-  bench->add_option("--repeats", ba.repeats, "repetitions (the median is reported)")->check(CLI::PositiveNumber);
+  bench->add_option("--basic-steps", ba.basic_steps, "steps per basic-model run")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  bench->add_option("--full-steps", ba.full_steps, "steps per full-model run")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  bench->add_option("--repeats", ba.repeats, "repetitions (the median is reported)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  bench->footer("Example: pendulum-qlearn bench --repeats 3");
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return base::exit_for_parse_error(app, e, argc, argv);
   }
-  try {
+  return base::run_program("pendulum-qlearn", [&] {
     if (*train) return cmd_train(ta);
     if (*eval) return cmd_eval(ea);
-    if (*bench) return cmd_bench(ba);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "pendulum-qlearn: error: %s\n", e.what());
-    return 2;
-  }
-  return 1;
+    return cmd_bench(ba);
+  });
 }
 
 }  // namespace pendulum::qlearn

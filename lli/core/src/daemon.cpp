@@ -225,7 +225,10 @@ bool Daemon::lease_refusal(std::string_view peer, std::uint64_t id, std::string&
                                 ? "'" + it->second.name + "'"
                                 : "another client";
     return error_reply(id, v1::ERROR_CODE_BUSY,
-                       "the controller lease is held by " + who + "; you may observe", reply);
+                       "the controller lease is held by " + who + ": Reset and Step wait until it releases "
+                       "the lease or is silent for " + std::to_string(config_.lease_timeout_ns / 1'000'000) +
+                       " ms. You may observe meanwhile: ObserveRequest and the telemetry stream need no lease",
+                       reply);
   }
   return error_reply(id, v1::ERROR_CODE_NOT_LEASE_HOLDER,
                      "you do not hold the controller lease (free, expired or lost): send a "

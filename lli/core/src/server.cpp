@@ -16,6 +16,33 @@ namespace pendulum::lli {
 
 // ---- settings ----
 
+namespace {
+
+// A bind address ZeroMQ understands, or a ConfigError saying what is wrong with it. "localhost"
+// becomes 127.0.0.1: ZeroMQ binds interface names and addresses, and has no interface "localhost".
+void check_endpoint(ConfigSection& section, std::string& endpoint) {
+  const auto malformed = [&](const std::string& why) {
+    section.fail("endpoint", "= '" + endpoint + "' is not an endpoint (" + why +
+                                 "): expected tcp://ADDRESS:PORT (e.g. tcp://127.0.0.1:10010, port * for "
+                                 "any free one), ipc://PATH or inproc://NAME");
+  };
+  if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) {
+    if (endpoint.size() == endpoint.find("://") + 3) malformed("nothing after '://'");
+    return;
+  }
+  if (endpoint.rfind("tcp://", 0) != 0) malformed("no tcp://, ipc:// or inproc:// in front");
+  const auto colon = endpoint.rfind(':');
+  if (colon <= 5) malformed("no :PORT");
+  const std::string host = endpoint.substr(6, colon - 6), port = endpoint.substr(colon + 1);
+  if (host.empty()) malformed("no address before :PORT");
+  if (port != "*" && (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+                      std::stoi(port) < 1 || std::stoi(port) > 65535))
+    malformed("the port must be 1 .. 65535 or *");
+  if (host == "localhost") endpoint = "tcp://127.0.0.1:" + port;
+}
+
+}  // namespace
+
 Settings read_settings(const YAML::Node& root, const std::string& file) {
   Settings s;
   s.config_file = file;
@@ -34,6 +61,7 @@ Settings read_settings(const YAML::Node& root, const std::string& file) {
 
   ConfigSection control = top.child("control");
   s.server.control_endpoint = control.get<std::string>("endpoint", s.server.control_endpoint);
+  check_endpoint(control, s.server.control_endpoint);
   s.daemon.max_request_bytes =
       control.get<std::size_t>("max_request_bytes", s.daemon.max_request_bytes);
   if (s.daemon.max_request_bytes < 64 || s.daemon.max_request_bytes > (1u << 20))
@@ -46,6 +74,7 @@ Settings read_settings(const YAML::Node& root, const std::string& file) {
   ConfigSection telemetry = top.child("telemetry");
   s.server.telemetry_endpoint =
       telemetry.get<std::string>("endpoint", s.server.telemetry_endpoint);
+  check_endpoint(telemetry, s.server.telemetry_endpoint);
   s.server.lockstep_telemetry = telemetry.get<bool>("lockstep", s.server.lockstep_telemetry);
   telemetry.finish();
 

@@ -18,9 +18,18 @@ class ConfigError : public std::runtime_error {
 };
 
 // Loads `file` and applies overrides "a.b.c=value" (value parsed as YAML). Overrides may only
-// replace keys the schema knows; that is checked when the sections are read (finish()).
+// replace keys the schema knows; that is checked when the sections are read (finish()). An error
+// in an overridden key blames the override, named by origins[i] (default "--set a.b.c=value"),
+// not the file.
 YAML::Node load_config(const std::filesystem::path& file,
-                       const std::vector<std::string>& overrides = {});
+                       const std::vector<std::string>& overrides = {},
+                       const std::vector<std::string>& origins = {});
+
+// The command-line origin of key `path` of `file` if an override set it, else "".
+std::string override_origin(const std::string& file, const std::string& path);
+
+// The candidate closest to `word` if it is a plausible typo of it (a few edits away), else "".
+std::string nearest(const std::string& word, const std::vector<std::string>& candidates);
 
 // One mapping of the file; records the keys read so that finish() can refuse the others. Copies
 // share the record, so a section can be handed to a function that reads part of it.

@@ -123,7 +123,8 @@ class LliObserver {
 // follows the same stream as an in-process TwinPlant seeded alike.
 class RemotePlant final : public sim::Plant {
  public:
-  RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed);
+  RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed,
+              std::string client_name = "pendulum-agent");
   double dt() const override { return info_.dt; }
   double amplitude() const override { return info_.amplitude; }
   // A start at rest and centred is sent as from_rest (the only reset the rig accepts).

@@ -20,6 +20,9 @@ struct EnvironmentSpec {
   sim::TaskConfig task{};
   std::uint64_t seed = 1;
   int timeout_ms = 5000;              // daemon: a reply later than this is a lost connection
+  // daemon: how this client introduces itself (Hello): the daemon's log, status and BUSY replies
+  // to other clients name the lease holder by it. Programs set "<program> <subcommand> <run>".
+  std::string client_name = "pendulum-agent";
 
   bool in_process() const { return endpoint == "local"; }
 };

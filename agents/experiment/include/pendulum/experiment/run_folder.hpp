@@ -76,6 +76,10 @@ class RunFolder {
   std::FILE* inference_ = nullptr;
 };
 
+// "<program> <what> <folder name>", the name a program gives itself in the daemon's Hello (the
+// daemon tells other clients who holds the lease by it), e.g. "pendulum-dqn train paper-12V".
+std::string client_name(const std::string& program, const std::filesystem::path& folder_or_file);
+
 // inference.csv rows of one evaluation (also `eval --out`).
 std::string inference_csv_header();
 std::string inference_csv_rows(std::uint64_t train_step, const EvalResult& result);

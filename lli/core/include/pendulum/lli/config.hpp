@@ -14,8 +14,10 @@ using ConfigError = base::ConfigError;
 using ConfigSection = base::ConfigSection;
 
 // Loads `file` and applies command-line overrides "a.b.c=value" (value parsed as YAML).
-inline YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides = {}) {
-  return base::load_config(file, overrides);
+// origins[i] names where override i came from (default "--set <override>").
+inline YAML::Node load_config_file(const std::string& file, const std::vector<std::string>& overrides = {},
+                                   const std::vector<std::string>& origins = {}) {
+  return base::load_config(file, overrides, origins);
 }
 
 }  // namespace pendulum::lli
