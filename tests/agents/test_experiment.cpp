@@ -76,6 +76,38 @@ TEST_CASE("agents: eval: is read strictly, naming file and key") {
   CHECK(p.target_score == 0.5);
 }
 
+TEST_CASE("agents: base config: a wrong override blames the command line and a wrong file key the file (nearest key suggested)") {
+  const fs::path dir = fresh_dir("blame");
+  const fs::path file = dir / "c.yaml";
+  std::ofstream(file) << "run:\n  learning_rate: 0.1\n  gamma: 0.9\n";
+  auto read_run = [&](const std::vector<std::string>& overrides, const std::vector<std::string>& origins = {}) {
+    auto root = base::load_config(file, overrides, origins);
+    base::ConfigSection top(root, file.string());
+    auto run = top.child("run");
+    (void)run.get<double>("learning_rate", 0.0);
+    (void)run.get<double>("gamma", 0.0);
+    run.finish();
+    top.finish();
+  };
+  CHECK_NOTHROW(read_run({"run.gamma=0.5"}));
+  CHECK_THROWS_WITH(read_run({"run.learnig_rate=1e-3"}),
+                    Catch::StartsWith("--set run.learnig_rate=1e-3 (command line): unknown key 'run.learnig_rate' "
+                                      "(did you mean 'run.learning_rate'?)"));
+  CHECK_THROWS_WITH(read_run({"run.gamma=abc"}),
+                    Catch::StartsWith("--set run.gamma=abc (command line): key 'run.gamma'") &&
+                        !Catch::Contains("c.yaml"));
+  CHECK_THROWS_WITH(read_run({"run.gamma=abc"}, {"--discount abc"}), Catch::StartsWith("--discount abc (command line)"));
+  CHECK_THROWS_WITH(read_run({"nosuch.key=1"}), Catch::StartsWith("--set nosuch.key=1 (command line): unknown key 'nosuch'"));
+  std::ofstream(file) << "run:\n  learning_rate: 0.1\n  gama: 0.9\n";
+  CHECK_THROWS_WITH(read_run({}), Catch::Contains("c.yaml: unknown key(s) 'run.gama' (did you mean 'run.gamma'?)"));
+  std::ofstream(file) << "run:\n  learning_rate: 0.1\n  zzzzzz: 0.9\n";
+  CHECK_THROWS_WITH(read_run({}), Catch::Contains("'run.zzzzzz'") && !Catch::Contains("did you mean"));
+  CHECK(base::nearest("timeout", {"timeout_ms", "ticks"}) == "timeout_ms");
+  CHECK(base::nearest("trian", {"train", "eval", "run", "bench"}) == "train");
+  CHECK(base::nearest("xyz", {"train", "eval"}).empty());
+  fs::remove_all(dir);
+}
+
 TEST_CASE("agents: evaluate runs the protocol with a policy and reports the trajectory") {
   env::EnvironmentSpec spec;
   auto e = env::make_environment(spec);
