@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/dqn/algorithm.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
@@ -43,8 +44,10 @@ TrainResult train(const TrainOptions& opt) {
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
     restore(state, ck, last_pb.string());
     if (dqn.done())
-      throw std::runtime_error(opt.run_dir.string() + ": the run already has its " +
-                               std::to_string(c.total_timesteps) + " steps");
+      throw base::ConfigError(fmt::format(
+          "{}: the run is complete ({} of dqn.total_timesteps = {} steps done). To train it further: "
+          "pendulum-dqn train --resume {} --set dqn.total_timesteps=N (N > {}); for a new run choose another --run-dir",
+          opt.run_dir.string(), k.total_steps, c.total_timesteps, opt.run_dir.string(), k.total_steps));
     folder = experiment::RunFolder::resume(opt.run_dir, opt.run_dir, "last.pb",
                                            {ck.counters().learning_csv_bytes(), ck.counters().inference_csv_bytes()});
   }
@@ -86,6 +89,10 @@ TrainResult train(const TrainOptions& opt) {
     ck.mutable_counters()->set_inference_csv_bytes(bytes.inference);
     write_checkpoint(folder->file("last.pb"), ck);
   };
+
+  // A fresh run is resumable from its first moment: a stop before the first episode ends (or a
+  // kill) leaves a checkpoint at step 0, not a folder that --resume cannot continue.
+  if (!opt.resume) save_last();
 
   // ---- The evaluation protocol (docs/evaluation.md) on the online network.
   bool reached = false;  // eval.stop_at_target and the target score was reached
