@@ -14,9 +14,14 @@ add_test(NAME "agents: fixed-seed Q-learning runs equal the stored reference"
 # The SDK as a user gets it: cmake --install into a temporary prefix, examples/ configured and
 # built from there with find_package(pendulum CONFIG REQUIRED), run against a lockstep twin daemon.
 if(TARGET pendulum-lli)
+  set(_sdk_cross_args "")
+  if(CMAKE_CROSSCOMPILING)  # the example too is built for the target, with the same toolchain
+    list(APPEND _sdk_cross_args -DCMAKE_TOOLCHAIN_FILE=${CMAKE_TOOLCHAIN_FILE} -Dyaml-cpp_DIR=${yaml-cpp_DIR})
+  endif()
   add_test(NAME "agents: the example builds from the installed SDK and runs against the daemon"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sdk_test.sh ${CMAKE_BINARY_DIR} ${PENDULUM_SOURCE_ROOT}
-                   $<TARGET_FILE:pendulum-lli> ${CMAKE_CURRENT_BINARY_DIR}/tmp-sdk ${CMAKE_COMMAND})
+                   $<TARGET_FILE:pendulum-lli> ${CMAKE_CURRENT_BINARY_DIR}/tmp-sdk ${CMAKE_COMMAND}
+                   ${_sdk_cross_args})
   set_tests_properties("agents: the example builds from the installed SDK and runs against the daemon"
                        PROPERTIES TIMEOUT 300)
 endif()

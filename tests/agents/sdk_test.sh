@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs the build into a temporary prefix, builds examples/ from the installed tree only
 # (find_package(pendulum CONFIG REQUIRED)), and runs it against pendulum-lli's lockstep twin on a
-# free port.
+# free port. Arguments after the fifth go to the example's configure (a cross build passes its
+# toolchain file: the example is built for the target like the rest).
 set -euo pipefail
-build="$1"; root="$2"; lli="$3"; tmp="$4"; cmake="$5"
+build="$1"; root="$2"; lli="$3"; tmp="$4"; cmake="$5"; shift 5
 rm -rf "$tmp"; mkdir -p "$tmp"
 fail() { echo "FAIL: $*" >&2; [ -f "$tmp/lli.log" ] && tail -20 "$tmp/lli.log" >&2; exit 1; }
 
@@ -11,7 +12,7 @@ fail() { echo "FAIL: $*" >&2; [ -f "$tmp/lli.log" ] && tail -20 "$tmp/lli.log" >
 [ -f "$tmp/prefix/lib/cmake/pendulum/pendulumConfig.cmake" ] || fail "no pendulumConfig.cmake under the prefix"
 [ -f "$tmp/prefix/include/pendulum/env/lli_client.hpp" ] || fail "the client's headers are not installed"
 # Only the installed tree: the source and build folders are not on any path the example sees.
-"$cmake" -S "$root/examples" -B "$tmp/example" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release \
+"$cmake" -S "$root/examples" -B "$tmp/example" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release "$@" \
   > "$tmp/configure.log" 2>&1 || { cat "$tmp/configure.log" >&2; fail "configure the example"; }
 if grep -rq -- "$root/sim\|$root/agents" "$tmp/example/CMakeCache.txt" "$tmp/prefix/lib/cmake/pendulum"; then
   fail "the installed package refers to the source tree"
