@@ -1,6 +1,6 @@
 # Tests of what every agent shares: base/, agents/env, agents/experiment; the installed SDK; and
 # the fixed-seed reference runs.
-add_executable(test_agents test_experiment.cpp)
+add_executable(test_agents test_experiment.cpp test_randomization.cpp)
 target_link_libraries(test_agents PRIVATE pendulum::experiment pendulum::env Catch2::Catch2WithMain)
 target_compile_definitions(test_agents PRIVATE AGENTS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 catch_discover_tests(test_agents)

@@ -56,3 +56,17 @@ if(TARGET pendulum-lli)
                    $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-daemon)
   set_tests_properties("dqn: short train through the daemon equals the local twin" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
 endif()
+
+# The robustness report on a tiny budget: the grid command, a grid file, refusals, the plot script.
+add_test(NAME "dqn: robustness grid and report on a tiny budget"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pendulum-dqn> ${PENDULUM_SOURCE_ROOT}
+          ${CMAKE_CURRENT_BINARY_DIR}/tmp-robustness)
+set_tests_properties("dqn: robustness grid and report on a tiny budget" PROPERTIES TIMEOUT 180)
+
+# env.action_delay_s on the in-process twin = twin.action_delay_s on the daemon's, step for step.
+if(TARGET pendulum-lli)
+  add_test(NAME "dqn: the local twin's action delay equals the daemon twin's"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/delay_daemon_test.sh $<TARGET_FILE:pendulum-dqn>
+                   $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-delay)
+  set_tests_properties("dqn: the local twin's action delay equals the daemon twin's" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
+endif()

@@ -285,3 +285,65 @@ TEST_CASE("dqn: bad configurations are refused naming the file and the key") {
   CHECK(paper.eval.theta0_rad().front() == Approx(10 * M_PI / 180));
   CHECK(paper.eval.theta0_rad().back() == Approx(-10 * M_PI / 180));
 }
+
+TEST_CASE("dqn: a randomised run is reproducible, resumes exactly and records its ranges") {
+  const std::vector<std::string> o{"model.randomize.factor=[0.8, 1.2]", "model.randomize.action_delay_s=[0, 0.02]",
+                                   "model.randomize.measurement_noise_sigma_theta=[0, 0.0175]"};
+  const fs::path a = fresh_dir("rand-whole"), b = fresh_dir("rand-split"), c = fresh_dir("rand-again"),
+                 n = fresh_dir("rand-none");
+  dqn::TrainOptions whole;
+  whole.config = tiny(o);
+  whole.run_dir = a;
+  REQUIRE(dqn::train(whole).complete);
+  dqn::TrainOptions again = whole;
+  again.run_dir = c;
+  REQUIRE(dqn::train(again).complete);
+
+  dqn::TrainOptions first = whole;
+  first.run_dir = b;
+  first.stop_after_steps = 1300;
+  REQUIRE_FALSE(dqn::train(first).complete);
+  dqn::TrainOptions rest;
+  rest.config = tiny(o);
+  rest.run_dir = b;
+  rest.resume = true;
+  REQUIRE(dqn::train(rest).complete);
+
+  dqn::TrainOptions plain;
+  plain.config = tiny();
+  plain.run_dir = n;
+  REQUIRE(dqn::train(plain).complete);
+
+  const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb"),
+             cc = dqn::read_checkpoint(c / "last.pb"), cn = dqn::read_checkpoint(n / "last.pb");
+  for (const auto* other : {&cb, &cc}) {
+    CHECK(ca.network().SerializeAsString() == other->network().SerializeAsString());
+    CHECK(ca.optimizer().SerializeAsString() == other->optimizer().SerializeAsString());
+    CHECK(ca.replay().SerializeAsString() == other->replay().SerializeAsString());
+  }
+  CHECK(learning_rows(a / "learning.csv") == learning_rows(b / "learning.csv"));
+  CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
+  // The drawn plants make a difference: the replay holds other transitions than the nominal run's.
+  CHECK(ca.replay().SerializeAsString() != cn.replay().SerializeAsString());
+  CHECK(learning_rows(a / "learning.csv") != learning_rows(n / "learning.csv"));
+  // Recorded: the checkpoints, config.yaml, plant.yaml and summary.json name the ranges.
+  const std::string ranges = "M_cart x[0.8, 1.2]";
+  CHECK_THAT(ca.randomization(), Catch::Contains(ranges) && Catch::Contains("action_delay_s [0, 0.02]"));
+  CHECK_THAT(dqn::read_checkpoint(a / "best.pb").randomization(), Catch::Contains(ranges));
+  CHECK(cn.randomization().empty());
+  CHECK_THAT(read_text(a / "config.yaml"), Catch::Contains("randomize"));
+  CHECK_THAT(read_text(a / "plant.yaml"), Catch::Contains(ranges));
+  CHECK_THAT(read_text(a / "summary.json"), Catch::Contains("\"randomize\": \"M_cart x[0.8, 1.2]"));
+  CHECK_THAT(read_text(n / "summary.json"), !Catch::Contains("randomize"));
+  for (const auto& d : {a, b, c, n}) fs::remove_all(d);
+}
+
+TEST_CASE("dqn: randomisation over a daemon is refused naming the keys") {
+  try {
+    tiny({"model.randomize.omega=[0.9, 1.1]", "env.endpoint=tcp://127.0.0.1:10010"});
+    FAIL("accepted");
+  } catch (const base::ConfigError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("tiny.yaml") && Catch::Contains("env.endpoint") &&
+                             Catch::Contains("model.randomize"));
+  }
+}

@@ -148,3 +148,43 @@ TEST_CASE("qlearn: the Q-table size is said at start-up and an oversized grid is
   REQUIRE(run({"train", "--config", kConfig, "--run-dir", ok.string(), "--set", "qlearning.episodes=10"}) == 0);
   CHECK(read(ok / "train.log").find("483153 entries, 1.8 MB float32") != std::string::npos);
 }
+
+TEST_CASE("qlearn: a randomised run is reproducible, resumes exactly and records its ranges", "[run]") {
+  const fs::path whole = fresh("rand-whole"), parts = fresh("rand-parts"), plain = fresh("rand-plain");
+  auto with_ranges = [](std::vector<std::string> a) {
+    for (const char* s : {"model.randomize.factor=[0.8, 1.2]", "model.randomize.action_delay_s=[0, 0.02]",
+                          "model.randomize.measurement_noise_sigma_theta=[0, 0.0175]"})
+      a.insert(a.end(), {"--set", s});
+    return a;
+  };
+  auto a = with_ranges(short_run("600"));
+  a.insert(a.begin(), {"train", "--run-dir", whole.string()});
+  REQUIRE(run(a) == 0);
+  auto b = with_ranges(short_run("600"));
+  b.insert(b.begin(), {"train", "--run-dir", parts.string(), "--stop-after-episodes", "257"});
+  REQUIRE(run(b) == 0);
+  REQUIRE(run({"train", "--resume", parts.string()}) == 0);
+  auto c = short_run("600");
+  c.insert(c.begin(), {"train", "--run-dir", plain.string()});
+  REQUIRE(run(c) == 0);
+
+  const Checkpoint x = read_checkpoint(whole / "checkpoint.bin");
+  const Checkpoint y = read_checkpoint(parts / "checkpoint.bin");
+  const Checkpoint z = read_checkpoint(plain / "checkpoint.bin");
+  CHECK(x.table == y.table);
+  CHECK(x.progress.steps == y.progress.steps);
+  CHECK(learning_without_wall(whole / "learning.csv") == learning_without_wall(parts / "learning.csv"));
+  CHECK(read(whole / "inference.csv") == read(parts / "inference.csv"));
+  CHECK(x.table != z.table);  // the drawn plants changed what was learned
+  CHECK_THAT(read(whole / "summary.json"), Catch::Contains("\"randomize\": \"M_cart x[0.8, 1.2]"));
+  CHECK_THAT(read(whole / "plant.yaml"), Catch::Contains("action_delay_s [0, 0.02]"));
+  CHECK_THAT(read(whole / "train.log"), Catch::Contains("drawn per episode"));
+  CHECK_THAT(read(plain / "summary.json"), !Catch::Contains("randomize"));
+
+  // Over a daemon: refused before anything is written.
+  const fs::path remote = fresh("rand-remote");
+  auto r = with_ranges(short_run("10"));
+  r.insert(r.begin(), {"train", "--run-dir", remote.string(), "--env", "tcp://127.0.0.1:9"});
+  CHECK(run(r) == 2);
+  CHECK_FALSE(fs::exists(remote / "config.yaml"));
+}

@@ -113,12 +113,12 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   const auto seed = top.get<std::int64_t>("seed", 1);
   if (seed < 0) top.fail("seed", "must be >= 0");
   rc.seed = std::uint64_t(seed);
-  rc.model = base::read_model(top.child("model"));
+  rc.model = env::read_randomized_model(top.child("model"), rc.env.randomize);
   rc.task = base::read_task(top.child("task"));
-  env::read_environment(top.child("env"), rc.env);
   rc.env.parameters = rc.model;
   rc.env.task = rc.task;
   rc.env.seed = rc.seed;
+  env::read_environment(top.child("env"), rc.env);
   rc.eval = experiment::read_eval_protocol(top.child("eval"), {.per_decade = false, .target = true});
   rc.dqn = read_dqn(top.child("dqn"));
   top.finish();

@@ -58,11 +58,18 @@ TrainResult train(const TrainOptions& opt) {
 
   EnvironmentSource envs(rc.env);
   const double amplitude = envs.evaluation().plant().amplitude();  // the plant's U, not the config's
-  base::write_file_atomically(folder->file("plant.yaml"), env::describe_plant(envs.evaluation()));
+  std::string plant = env::describe_plant(envs.evaluation());
+  if (rc.env.randomize.enabled())
+    plant += "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
+             rc.env.randomize.describe() + "\"\n";
+  base::write_file_atomically(folder->file("plant.yaml"), plant);
   log.line(wall(), fmt::format("{} (seed {}, {} steps, batch {}, {} thread(s), target cache {}, env {})",
                                opt.resume ? "resuming at step " + std::to_string(k.total_steps) : std::string("training"),
                                rc.seed, c.total_timesteps, c.batch_size, state.learner.config().threads,
                                state.learner.caches_target() ? "on" : "off", rc.env.endpoint));
+  if (rc.env.randomize.enabled())
+    log.line(wall(), "training plants drawn per episode: " + rc.env.randomize.describe() +
+                         " (evaluations on the configured plant)");
 
   // ---- Checkpoints: best.pb is the network, last.pb the whole training state.
   auto network_checkpoint = [&](const char* kind, double score) {
@@ -74,6 +81,7 @@ TrainResult train(const TrainOptions& opt) {
     network_to_proto(state.learner.online(), ck.mutable_network());
     ck.set_train_step(k.total_steps);
     ck.set_score(score);
+    if (rc.env.randomize.enabled()) ck.set_randomization(rc.env.randomize.describe());
     return ck;
   };
   auto save_last = [&] {
@@ -205,6 +213,7 @@ TrainResult train(const TrainOptions& opt) {
       .set("seed", rc.seed)
       .set("env", rc.env.endpoint)
       .set("amplitude_V", amplitude);
+  if (rc.env.randomize.enabled()) summary.set("randomize", rc.env.randomize.describe());
   folder->write_summary(summary);
   log.line(wall(), fmt::format("done: {} steps, {} episodes, best {:.4f} at step {}", k.total_steps, k.episodes,
                                k.best_score, k.best_step));

@@ -16,6 +16,7 @@
 #include "pendulum/dqn/config.hpp"
 #include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/dqn/trainer.hpp"
+#include "pendulum/experiment/robustness.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
 
@@ -112,6 +113,24 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
     fmt::print("score {:.4f} (mean normalised return of {} greedy episodes; checkpoint from step {}, U = {} V)\n",
                score, results.size(), ck.train_step(), envs.evaluation().plant().amplitude());
   }
+  return 0;
+}
+
+int cmd_robustness(const std::string& checkpoint, const std::string& config, const std::string& grid,
+                   const std::string& out, std::string label, const Common& common) {
+  const auto ck = dqn::read_checkpoint(checkpoint);
+  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
+  const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+  nn::Vector a, b;
+  float obs[sim::kObservationSize];
+  const auto results = experiment::evaluate_grid(experiment::load_robustness_grid(grid), rc.env, rc.eval,
+                                                 [&](const sim::Observation& o) {
+                                                   dqn::to_float(o, obs);
+                                                   return nn::argmax_action(net, obs, a, b);
+                                                 });
+  if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
+  experiment::write_robustness_report(out, results, label);
+  fmt::print("{}", experiment::robustness_markdown(results, label));
   return 0;
 }
 
@@ -214,6 +233,15 @@ int main(int argc, char** argv) {
   run->add_option("--episodes", episodes, "episodes to run (from the task's reset)")->check(CLI::PositiveNumber);
   add_common(run);
 
+  std::string grid, out, label;
+  auto* robust = app.add_subcommand("robustness", "the evaluation protocol on a grid of mismatched plants");
+  robust->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  robust->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
+  robust->add_option("--grid", grid, "grid YAML (default: each parameter x0.8/x1.2, delay, noise, starts)");
+  robust->add_option("--out", out, "folder for robustness.csv and robustness.md")->required();
+  robust->add_option("--label", label, "the table's title (default: the checkpoint)");
+  add_common(robust);
+
   dqn::BenchOptions bench_opt;
   auto* bench = app.add_subcommand("bench", "learner speed as one JSON line");
   bench->add_option("--batch", bench_opt.batches, "batch sizes")->delimiter(',');
@@ -230,6 +258,7 @@ int main(int argc, char** argv) {
     if (*train) return cmd_train(config, run_dir, resume, stop_after, common);
     if (*eval) return cmd_eval(checkpoint, config, theta0_deg, trajectory, json, common);
     if (*run) return cmd_run(checkpoint, config, episodes, common);
+    if (*robust) return cmd_robustness(checkpoint, config, grid, out, label, common);
     if (*bench) {
       fmt::print("{}\n", dqn::run_bench(bench_opt));
       return 0;

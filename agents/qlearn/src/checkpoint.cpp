@@ -105,6 +105,9 @@ std::string metadata(const Agent& agent) {
   m += fmt::format("learning_csv_bytes: {}\ninference_csv_bytes: {}\n", p.learning_csv_bytes,
                    p.inference_csv_bytes);
   m += fmt::format("rng: [{}, {}, {}, {}]\n", p.rng.s[0], p.rng.s[1], p.rng.s[2], p.rng.s[3]);
+  // Episode k's plant is a function of (seed, k): the ranges are all a resume needs.
+  const auto& r = agent.config().env.randomize;
+  if (r.enabled()) m += fmt::format("randomize: \"{}\"\n", r.describe());
   return m;
 }
 

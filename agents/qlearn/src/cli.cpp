@@ -51,6 +51,9 @@ std::string describe_table(const Grid& g) {
 std::string describe_env(const RunConfig& c) {
   if (fast_twin_applicable(c.env))
     return fmt::format("local twin, fast path ({} model, U = {} V)", sim::to_string(c.model.model), c.model.U);
+  if (c.env.randomize.enabled())
+    return fmt::format("local twins drawn per episode ({} model, U = {} V; {})", sim::to_string(c.model.model),
+                       c.model.U, c.env.randomize.describe());
   if (c.env.in_process())
     return fmt::format("local twin via sim::Environment ({} model, U = {} V)", sim::to_string(c.model.model), c.model.U);
   return "daemon at " + c.env.endpoint;
@@ -65,6 +68,10 @@ auto with_environment(const RunConfig& c, Fn&& fn) {
       return fn(train, eval);
     }
     FastTwin<sim::ModelKind::full> train(c.model, c.task), eval(c.model, c.task);
+    return fn(train, eval);
+  }
+  if (c.env.randomize.enabled()) {
+    EpisodeTwins train(c.env), eval(c.env);
     return fn(train, eval);
   }
   // One connection to the daemon (or one noisy twin) serves both: evaluations happen between
@@ -165,7 +172,7 @@ int cmd_train(const TrainArgs& a) {
   const std::uint64_t steps0 = p.steps;
   std::string plant;
   const bool done = with_environment(cfg, [&](auto& env, auto& eval_env) {
-    if constexpr (requires { env.environment(); }) plant = env::describe_plant(env.environment());
+    if constexpr (requires { eval_env.environment(); }) plant = env::describe_plant(eval_env.environment());
     return agent.train(env, eval_env, h);
   });
   const double rate = double(p.steps - steps0) / std::max(1e-9, experiment::monotonic_s() - t0);
@@ -173,6 +180,9 @@ int cmd_train(const TrainArgs& a) {
   if (plant.empty())
     plant = fmt::format("# The plant this run acted on.\nenvironment: \"local twin, fast path\"\ndt: {}\nU: {}\n",
                         cfg.model.dt, cfg.model.U);
+  if (cfg.env.randomize.enabled())
+    plant += "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
+             cfg.env.randomize.describe() + "\"\n";
   base::write_file_atomically(run.file("plant.yaml"), plant);
 
   save(run.file("checkpoint.bin"));
@@ -199,6 +209,7 @@ int cmd_train(const TrainArgs& a) {
       .set("environment", fast_twin_applicable(cfg.env) ? std::string("local-fast") : cfg.env.endpoint)
       .set("q_table_entries", std::uint64_t(agent.grid().entries()))
       .set("q_table_mb", double(agent.grid().bytes()) / (1024.0 * 1024.0));
+  if (cfg.env.randomize.enabled()) summary.set("randomize", cfg.env.randomize.describe());
   run.write_summary(summary);  // last: marks the run complete
   return 0;
 }

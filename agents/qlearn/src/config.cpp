@@ -36,7 +36,7 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
     top.fail("seed", "must be a whole number >= 0");
   c.seed = std::uint64_t(seed);
   try {
-    c.model = base::read_model(top.child("model"));
+    c.model = env::read_randomized_model(top.child("model"), c.env.randomize);
     c.task = base::read_task(top.child("task"));
   } catch (const ConfigError& e) {
     // Range errors from sim's validation do not know the file; add it.
@@ -45,6 +45,9 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
     throw ConfigError(source + ": " + m);
   }
 
+  c.env.parameters = c.model;
+  c.env.task = c.task;
+  c.env.seed = c.seed;
   env::read_environment(top.child("env"), c.env);
   c.eval = experiment::read_eval_protocol(top.child("eval"), {.per_decade = true, .target = false});
   {
@@ -91,9 +94,6 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   }
   top.finish();
 
-  c.env.parameters = c.model;
-  c.env.task = c.task;
-  c.env.seed = c.seed;
   make_grid(c, source);  // refuse an impossible grid now, before anything is written
   return c;
 }

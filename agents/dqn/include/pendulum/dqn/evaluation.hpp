@@ -12,8 +12,9 @@ namespace pendulum::dqn {
 
 // Environments that can be copied (the in-process twin) are made afresh, seeded from (seed, role,
 // index), for every training episode and every evaluation (always the same stream): a resumed run
-// then draws exactly the noise an uninterrupted one would have. A daemon is one plant: it is
-// connected once and used for everything.
+// then draws exactly the noise an uninterrupted one would have. With `model.randomize` each
+// training episode's plant is drawn too (env::draw_plant); evaluations run on the configured
+// plant. A daemon is one plant: it is connected once and used for everything.
 class EnvironmentSource {
  public:
   explicit EnvironmentSource(const env::EnvironmentSpec& spec);
@@ -26,7 +27,7 @@ class EnvironmentSource {
   std::unique_ptr<env::Environment> remote_, training_, evaluation_;
 };
 
-std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t role, std::uint64_t index);
+using env::derive_seed;
 
 inline void to_float(const sim::Observation& o, float* out) {
   for (int i = 0; i < sim::kObservationSize; ++i) out[i] = float(o[i]);

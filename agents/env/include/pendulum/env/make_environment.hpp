@@ -8,6 +8,7 @@
 #include <string>
 
 #include "pendulum/base/config.hpp"
+#include "pendulum/env/randomization.hpp"
 #include "pendulum/sim/environment.hpp"
 
 namespace pendulum::env {
@@ -17,6 +18,12 @@ struct EnvironmentSpec {
   std::string endpoint = "local";
   sim::Parameters parameters{};       // in-process twin only: a daemon reports its own
   double action_noise_percent = 0.0;  // in-process twin only
+  // In-process twin only: a command reaches the plant this much later (as the daemon's
+  // twin.action_delay_s, which a daemon applies itself).
+  double action_delay_s = 0.0;
+  // In-process twin only: the plants of training episodes are drawn by draw_plant();
+  // make_environment itself builds the configured plant.
+  Randomization randomize{};
   sim::TaskConfig task{};
   std::uint64_t seed = 1;
   int timeout_ms = 5000;              // daemon: a reply later than this is a lost connection
@@ -24,7 +31,9 @@ struct EnvironmentSpec {
   bool in_process() const { return endpoint == "local"; }
 };
 
-// Reads `env:` (endpoint, action_noise_percent, timeout_ms) into `spec`; refuses bad endpoints.
+// Reads `env:` (endpoint, action_noise_percent, action_delay_s, timeout_ms) into `spec`; refuses
+// bad endpoints, and a daemon endpoint together with an action delay or `spec.randomize` (set it
+// before): a daemon's plant is its own.
 void read_environment(base::ConfigSection section, EnvironmentSpec& spec);
 
 struct Capabilities {

@@ -24,6 +24,7 @@ struct EvalProtocol {
   bool stop_at_target = false;       // end the run once the target score is reached
   // Start angles given one by one (rad), instead of the linspace; `episodes` is their number.
   std::vector<double> explicit_theta0;
+  double start_x = 0.0;              // m, the cart's start (the protocol's: centred)
 
   // numpy.linspace(first, last, episodes)[i] in rad: start + i*step, the last value exactly `last`.
   double theta0(int i) const;
@@ -83,7 +84,7 @@ EvalResult evaluate(Env& env, const EvalProtocol& protocol, int episode_steps, P
   const double norm = 1.0 / double(episode_steps);
   for (int i = 0; i < protocol.episodes; ++i) {
     const double theta0 = protocol.theta0(i);
-    const sim::State start{0.0, 0.0, theta0, 0.0};
+    const sim::State start{protocol.start_x, 0.0, theta0, 0.0};
     if (hooks.begin_episode) hooks.begin_episode();
     sim::Observation obs = env.reset(start);
     if (hooks.trajectory) hooks.trajectory({i, theta0, 0, 0.0, start, -1, 0.0, 0.0});

@@ -128,8 +128,8 @@ class Agent {
 
   // Trains until the budget is spent (returns true) or a stop is requested (false; the state is
   // consistent at an episode boundary and can be checkpointed). `eval_env` may be `env`.
-  template <class Env>
-  bool train(Env& env, Env& eval_env, const TrainHooks& h) {
+  template <class Env, class EvalEnv>
+  bool train(Env& env, EvalEnv& eval_env, const TrainHooks& h) {
     const QLearningSettings& s = config_.q;
     const double d = s.epsilon_d();
     const double norm = 1.0 / double(config_.task.episode_steps);
@@ -147,6 +147,7 @@ class Agent {
 
       // --- one training episode ---
       const double epsilon = epsilon_for_episode(P.episode, d, s.epsilon_min);
+      if constexpr (requires { env.begin_episode(P.episode); }) env.begin_episode(P.episode);  // a drawn plant
       std::size_t state = grid_.state_index(env.reset());
       double episode_return = 0.0;
       std::uint64_t length = 0;
@@ -205,6 +206,7 @@ class Agent {
   // The greedy episodes of the evaluation protocol (docs/evaluation.md).
   template <class Env>
   EvalResult evaluate(Env& env) const {
+    if constexpr (requires { env.begin_evaluation(); }) env.begin_evaluation();
     return experiment::evaluate(env, config_.eval, config_.task.episode_steps, [this](const sim::Observation& o) {
       return greedy_action(table_.data() + grid_.state_index(o) * kActions);
     });

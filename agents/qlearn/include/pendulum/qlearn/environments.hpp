@@ -3,7 +3,9 @@
 // (reset(), reset(start), step(action) -> Step) so that the loop is one template:
 //   FastTwin<kind>  the in-process twin specialised for speed (the Fig. 4 study needs 1e10 steps);
 //   GenericEnv      any sim::Environment from env::make_environment: the daemon over ZeroMQ, or a
-//                   twin with noise or random resets.
+//                   twin with noise, an action delay or random resets;
+//   EpisodeTwins    a fresh in-process twin per episode: drawn plants for training
+//                   (model.randomize), the configured plant for evaluations.
 // FastTwin has the semantics of sim::Environment(TaskConfig, TwinPlant without action noise):
 // tests/qlearn/test_fast_twin.cpp checks that step for step, bit for bit. It exists for speed: it
 // takes one sin/cos per step and hands the cosine to sim::reward, where sim::evaluate would take
@@ -26,11 +28,12 @@ struct Step {
   bool truncated;
 };
 
-// FastTwin covers the deterministic cases: no action noise, no measurement noise, and a reset that
-// draws nothing. Everything else goes through GenericEnv.
+// FastTwin covers the deterministic cases: no action noise, no measurement noise, no delay, no
+// randomisation and a reset that draws nothing. Everything else goes through GenericEnv.
 inline bool fast_twin_applicable(const env::EnvironmentSpec& spec) {
   const auto m = spec.task.reset_mode;
-  return spec.in_process() && spec.action_noise_percent == 0.0 &&
+  return spec.in_process() && spec.action_noise_percent == 0.0 && spec.action_delay_s == 0.0 &&
+         !spec.randomize.enabled() &&
          spec.task.measurement_noise_sigma_theta == 0.0 &&
          (m == sim::ResetMode::experimental || m == sim::ResetMode::goal ||
           m == sim::ResetMode::explicit_state);
@@ -134,8 +137,35 @@ class GenericEnv {
   const sim::TaskConfig& task() const { return env_->task(); }
   env::Environment& environment() { return *env_; }
 
+ protected:
+  void replace(std::unique_ptr<env::Environment> env) { env_ = std::move(env); }
+
  private:
   std::unique_ptr<env::Environment> env_;
+};
+
+// Domain randomisation: training episode k runs on env::draw_plant(spec, k), a twin seeded from
+// (seed, k); every evaluation on the configured plant with the same noise stream. Nothing here
+// depends on earlier episodes, so a resumed run is the uninterrupted one (Agent::train calls
+// begin_episode / begin_evaluation).
+class EpisodeTwins : public GenericEnv {
+ public:
+  explicit EpisodeTwins(const env::EnvironmentSpec& spec) : GenericEnv(evaluation_twin(spec)), spec_(spec) {}
+  void begin_episode(std::uint64_t episode) {
+    env::EnvironmentSpec s = env::draw_plant(spec_, episode);
+    s.seed = env::derive_seed(spec_.seed, env::kTrainingRole, episode);
+    replace(env::make_environment(s));
+  }
+  void begin_evaluation() { replace(evaluation_twin(spec_)); }
+  // environment(): the plant of the last begin_*.
+
+ private:
+  static std::unique_ptr<env::Environment> evaluation_twin(env::EnvironmentSpec spec) {
+    if (!spec.in_process()) throw std::invalid_argument("EpisodeTwins: the in-process twin only");
+    spec.seed = env::derive_seed(spec.seed, env::kEvaluationRole, 0);
+    return env::make_environment(spec);
+  }
+  env::EnvironmentSpec spec_;
 };
 
 }  // namespace pendulum::qlearn

@@ -1,0 +1,70 @@
+#pragma once
+// The robustness report: a policy scored by the evaluation protocol on a grid of plants that are
+// not the one it was trained on (docs/robustness.md). Each case changes one thing from the
+// configured plant: one parameter by a factor, the action delay, the measurement noise, the start
+// angles, or the cart's start position. Agent-independent: a policy is observation -> action.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "pendulum/base/config.hpp"
+#include "pendulum/env/make_environment.hpp"
+#include "pendulum/experiment/protocol.hpp"
+
+namespace pendulum::experiment {
+
+struct PlantCase {
+  std::string group;  // nominal | parameter | delay | noise | start angle | cart start
+  std::string name;   // "omega x0.8", "delay 10 ms", ...
+  std::optional<std::pair<std::string, double>> factor;  // parameter, factor on its configured value
+  std::optional<double> action_delay_s;                  // s
+  std::optional<double> sigma_theta;                     // rad, task.measurement_noise_sigma_theta
+  std::optional<std::pair<double, double>> theta0_deg;   // [first, last] of the linspace
+  std::optional<double> start_x;                         // m
+};
+
+// The grid's description (a YAML file for `robustness --grid`; every key is optional and
+// defaults to the grid below):
+//   parameters: [M_cart, m_pole, omega, inv_tau, kU_over_tau, f_c, f_d, k_nu]
+//   factors: [0.8, 1.2]
+//   action_delay_s: [0.005, 0.01, 0.015, 0.02]
+//   measurement_noise_sigma_theta: [0.0026, 0.00873, 0.0175]
+//   theta0_deg: [[30, 10], [-10, -30]]
+//   start_x: [-0.1, 0.1]
+struct RobustnessGrid {
+  std::vector<std::string> parameters;
+  std::vector<double> factors, action_delay_s, sigma_theta, start_x;
+  std::vector<std::pair<double, double>> theta0_deg;
+  std::vector<PlantCase> cases() const;  // the nominal plant first, then one case per change
+};
+RobustnessGrid default_robustness_grid();
+RobustnessGrid read_robustness_grid(base::ConfigSection section);
+
+struct CaseResult {
+  PlantCase plant;
+  EvalResult result;
+  double min_return = 0.0;
+  int short_episodes = 0;  // ended before episode_steps (left the track or spun)
+};
+
+using Policy = std::function<int(const sim::Observation&)>;
+
+// Every case of `grid` with `policy`: the configured plant `nominal` changed as the case says,
+// the protocol's episodes, each case on a fresh twin seeded as the agents' evaluations are. Only
+// in-process twins (a daemon's plant cannot be changed from here); throws otherwise.
+std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
+                                      const EvalProtocol& protocol, const Policy& policy);
+
+// robustness.csv (group,plant,score,min_return,short_episodes,episodes) and a Markdown table.
+std::string robustness_csv(const std::vector<CaseResult>& results);
+std::string robustness_markdown(const std::vector<CaseResult>& results, const std::string& title);
+// `dir`/robustness.csv and `dir`/robustness.md (created if missing), written atomically.
+void write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
+                             const std::string& title);
+// The grid of `--grid FILE` (read strictly, errors name the file), or the default one.
+RobustnessGrid load_robustness_grid(const std::string& file);
+
+}  // namespace pendulum::experiment

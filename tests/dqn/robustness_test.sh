@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# `pendulum-dqn robustness` on a tiny budget: a short randomised training, the default grid and a
+# small grid file, the combined table and figure of scripts/plot_robustness.py, and the refusals.
+set -euo pipefail
+dqn="$1"; root="$2"; tmp="$3"
+rm -rf "$tmp"; mkdir -p "$tmp"
+tiny="$root/tests/dqn/data/tiny.yaml"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$dqn" train --config "$tiny" --run-dir "$tmp/plain" --set dqn.total_timesteps=1200 2>/dev/null >/dev/null
+"$dqn" train --config "$tiny" --run-dir "$tmp/rand" --set dqn.total_timesteps=1200 \
+  --set 'model.randomize.factor=[0.8,1.2]' --set 'model.randomize.action_delay_s=[0,0.02]' 2>/dev/null >/dev/null
+
+# The default grid: nominal + 8 parameters x 2 factors + 4 delays + 3 noise levels + 2 start-angle
+# ranges + 2 cart starts = 28 plants, each with the protocol's episodes (tiny.yaml: 2).
+"$dqn" robustness --checkpoint "$tmp/plain/best.pb" --out "$tmp/plain/rob" --label plain > "$tmp/plain.md"
+"$dqn" robustness --checkpoint "$tmp/rand/best.pb" --out "$tmp/rand/rob" > "$tmp/rand.md"
+for d in plain rand; do
+  csv="$tmp/$d/rob/robustness.csv"
+  [ "$(head -1 "$csv")" = "group,plant,score,min_return,short_episodes,episodes" ] || fail "$csv header"
+  [ "$(tail -n +2 "$csv" | wc -l)" -eq 28 ] || fail "$csv: $(tail -n +2 "$csv" | wc -l) plants, expected 28"
+  awk -F, 'NR > 1 && $6 != 2 { exit 1 }' "$csv" || fail "$csv: every plant runs the protocol's 2 episodes"
+  grep -q '| omega x1.2 |' "$tmp/$d/rob/robustness.md" || fail "$d: markdown table"
+done
+grep -q '^\*\*plain\*\*' "$tmp/plain.md" || fail "--label is the table's title"
+# The nominal case is the plain evaluation of the checkpoint (same plant, same noise stream).
+score=$("$dqn" eval --checkpoint "$tmp/plain/best.pb" --json | /usr/bin/python3 -c 'import json,sys; print("%.6f" % json.load(sys.stdin)["score"])')
+nominal=$(awk -F, '$2 == "nominal" { print $3 }' "$tmp/plain/rob/robustness.csv")
+[ "$score" = "$nominal" ] || fail "nominal case $nominal, eval $score"
+
+# A grid file: only what it lists.
+cat > "$tmp/grid.yaml" <<'YAML'
+parameters: [omega]
+factors: [0.9]
+action_delay_s: [0.01]
+measurement_noise_sigma_theta: []
+theta0_deg: [[30, -30]]
+start_x: []
+YAML
+"$dqn" robustness --checkpoint "$tmp/plain/best.pb" --grid "$tmp/grid.yaml" --out "$tmp/small" > /dev/null
+[ "$(cut -d, -f2 "$tmp/small/robustness.csv" | tail -n +2 | tr '\n' ';')" = "nominal;omega x0.9;delay 10 ms;theta0 30..-30 deg;" ] \
+  || fail "grid file: $(cut -d, -f2 "$tmp/small/robustness.csv" | tr '\n' ';')"
+
+# Refusals: a bad grid key, a daemon, no --out.
+echo "factor: [0.8]" > "$tmp/bad.yaml"
+set +e
+"$dqn" robustness --checkpoint "$tmp/plain/best.pb" --grid "$tmp/bad.yaml" --out "$tmp/x" 2> "$tmp/err1"; rc1=$?
+"$dqn" robustness --checkpoint "$tmp/rand/best.pb" --out "$tmp/x" --env tcp://127.0.0.1:9 2> "$tmp/err2"; rc2=$?
+"$dqn" robustness --checkpoint "$tmp/plain/best.pb" 2> /dev/null; rc3=$?
+set -e
+[ $rc1 -eq 2 ] && grep -q "bad.yaml" "$tmp/err1" && grep -q "factor" "$tmp/err1" || fail "bad grid key: rc $rc1, $(cat "$tmp/err1")"
+[ $rc2 -eq 2 ] && grep -q "model.randomize" "$tmp/err2" || fail "daemon: rc $rc2, $(cat "$tmp/err2")"
+[ $rc3 -ne 0 ] || fail "--out is required"
+
+# The report script: combined table and figure.
+/usr/bin/python3 "$root/scripts/plot_robustness.py" --run plain="$tmp/plain/rob" --run randomised="$tmp/rand/rob" \
+  --out "$tmp/fig.png" --table "$tmp/table.md" --csv "$tmp/table.csv" > /dev/null
+/usr/bin/python3 - "$tmp/fig.png" <<'PY'
+import sys
+data = open(sys.argv[1], "rb").read()
+assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+assert len(data) > 5000, len(data)
+PY
+[ "$(head -1 "$tmp/table.csv")" = "group,plant,plain,randomised" ] || fail "combined CSV header"
+grep -q "worst mismatched plant" "$tmp/table.md" || fail "combined table"
+echo "robustness ok"
