@@ -87,9 +87,9 @@ def main():
     ax.invert_yaxis()
     ax.set_xlim(min(0.0, min(min(s) for s in scores)), 1.0)
     ax.set_xlabel("score (mean normalised return, evaluation protocol)")
-    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(labels) + 1, fontsize=8, frameon=False)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=min(3, len(labels) + 1), fontsize=8, frameon=False)
     fig.tight_layout()
-    fig.savefig(args.out, dpi=110)
+    fig.savefig(args.out, dpi=110, bbox_inches="tight")
     print(f"wrote {args.out}" + (f", {args.table}" if args.table else "") + (f", {args.csv}" if args.csv else ""))
 
 
