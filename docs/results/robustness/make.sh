@@ -24,7 +24,7 @@ names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2
 for n in "${names[@]}"; do
   "$dqn" robustness --checkpoint "$runs/$n/best.pb" --out "$runs/$n/robustness" --label "$n" > /dev/null
   mkdir -p "$out/$n"
-  cp "$runs/$n/summary.json" "$runs/$n/robustness/robustness.csv" "$out/$n/"
+  cp "$runs/$n/summary.json" "$runs/$n/config.yaml" "$runs/$n/robustness/robustness.csv" "$out/$n/"
 done
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
