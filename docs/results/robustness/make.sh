@@ -19,8 +19,9 @@ train fast-randomized-300k --config config/dqn-randomized.yaml --set dqn.total_t
 train fast-randomized-300k-s2 --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1 --set seed=2
 train fast-randomized30-300k --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1 \
   --set 'model.randomize.factor=[0.7,1.3]'
+train paper-nominal --config config/dqn-paper.yaml
 
-names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k)
+names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal)
 for n in "${names[@]}"; do
   "$dqn" robustness --checkpoint "$runs/$n/best.pb" --out "$runs/$n/robustness" --label "$n" > /dev/null
   mkdir -p "$out/$n"
@@ -31,4 +32,5 @@ done
   --run "randomised (300k)=$runs/fast-randomized-300k/robustness" \
   --run "randomised (300k, seed 2)=$runs/fast-randomized-300k-s2/robustness" \
   --run "randomised ±30 % (300k)=$runs/fast-randomized30-300k/robustness" \
+  --run "nominal, paper preset=$runs/paper-nominal/robustness" \
   --out "$out/robustness.png" --table "$out/robustness.md" --csv "$out/robustness.csv" --target 0.85
