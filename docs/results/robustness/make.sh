@@ -20,8 +20,10 @@ train fast-randomized-300k-s2 --config config/dqn-randomized.yaml --set dqn.tota
 train fast-randomized30-300k --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1 \
   --set 'model.randomize.factor=[0.7,1.3]'
 train paper-nominal --config config/dqn-paper.yaml
+train paper-randomized --config config/dqn-paper.yaml --set dqn.threads=1 --set 'model.randomize.factor=[0.8,1.2]' \
+  --set 'model.randomize.action_delay_s=[0,0.02]' --set 'model.randomize.measurement_noise_sigma_theta=[0,0.0175]'
 
-names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal)
+names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal paper-randomized)
 for n in "${names[@]}"; do
   "$dqn" robustness --checkpoint "$runs/$n/best.pb" --out "$runs/$n/robustness" --label "$n" > /dev/null
   mkdir -p "$out/$n"
@@ -33,4 +35,5 @@ done
   --run "randomised (300k, seed 2)=$runs/fast-randomized-300k-s2/robustness" \
   --run "randomised ±30 % (300k)=$runs/fast-randomized30-300k/robustness" \
   --run "nominal, paper preset=$runs/paper-nominal/robustness" \
+  --run "randomised, paper preset=$runs/paper-randomized/robustness" \
   --out "$out/robustness.png" --table "$out/robustness.md" --csv "$out/robustness.csv" --target 0.85
