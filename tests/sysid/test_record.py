@@ -53,8 +53,16 @@ def main():
         pos = {}
         for i, r in enumerate(recorded):
             pos.setdefault(key(r), i)
-        missing = [r for r in experiment if key(r) not in pos]
+        # A SUB socket joins late (its subscription reaches the publisher asynchronously, and in
+        # lockstep nothing is published before the experiment's first step), so on a loaded
+        # machine the first few rows may precede the recording. From the first row recorded on,
+        # every row must be there.
+        first = next((i for i, r in enumerate(experiment) if key(r) in pos), None)
+        assert first is not None, "no experiment row is in the telemetry"
+        assert first <= 10, f"the recording joined {first} rows into the experiment"
+        missing = [r for r in experiment[first:] if key(r) not in pos]
         assert not missing, f"{len(missing)} of {len(experiment)} experiment rows are not in the telemetry, first {missing[0]}"
+        experiment = experiment[first:]
         order = [pos[key(r)] for r in experiment]
         assert order == sorted(order), "the telemetry recording is not in the experiment's order"
         assert all(r["gap"] == "0" for r in recorded), "gaps in a lockstep telemetry recording"
