@@ -5,6 +5,7 @@ command line for a --set value, the file for the file's keys, with "did you mean
 are not runs or checkpoints; finished runs with how to extend them; malformed endpoints; who
 holds the daemon's lease)."""
 import argparse
+import json
 import os
 import shutil
 import signal
@@ -133,6 +134,16 @@ run(a.dqn, "train", "--resume", done, expect=2,
     contains=["the run is complete", f"pendulum-dqn train --resume {done} --set dqn.total_timesteps=N",
               "another --run-dir"])
 run(a.dqn, "train", "--resume", done, "--set", "dqn.total_timesteps=800", expect=0)
+# A run that has all its steps but lost its summary (killed between the last checkpoint and the
+# summary) is finished by --resume, not refused: the same summary, no further step.
+with open(os.path.join(done, "summary.json")) as f:
+    dqn_summary = json.load(f)
+os.remove(os.path.join(done, "summary.json"))
+run(a.dqn, "train", "--resume", done, expect=0)
+with open(os.path.join(done, "summary.json")) as f:
+    again = json.load(f)
+check(all(again[k] == dqn_summary[k] for k in ("total_steps", "episodes", "best_score", "evaluations")),
+      "pendulum-dqn: --resume of a run without its summary writes the same summary")
 os.makedirs(work("not-a-run"))
 run(a.dqn, "train", "--resume", work("not-a-run"), expect=2, contains=["not a run folder"],
     absent=["config.yaml: cannot read"])
@@ -145,6 +156,14 @@ qdone = work("qdone")
 run(a.qlearn, "train", "--config", q10, "--run-dir", qdone, "--set", "qlearning.episodes=3", expect=0)
 run(a.qlearn, "train", "--resume", qdone, expect=2,
     contains=["is complete", f"--resume {qdone} --set qlearning.episodes=N"])
+with open(os.path.join(qdone, "summary.json")) as f:
+    q_summary = json.load(f)
+os.remove(os.path.join(qdone, "summary.json"))
+run(a.qlearn, "train", "--resume", qdone, expect=0)
+with open(os.path.join(qdone, "summary.json")) as f:
+    again = json.load(f)
+check(all(again[k] == q_summary[k] for k in ("total_steps", "episodes", "best_score", "final_score")),
+      "pendulum-qlearn: --resume of a run without its summary writes the same summary")
 run(a.qlearn, "train", "--resume", work("not-a-run"), expect=2, contains=["not a resumable run folder"])
 
 # ---- pendulum-baseline prints the start angles in degrees, as pendulum-dqn eval does.

@@ -1,5 +1,6 @@
 // The DQN algorithm: replay ring, a tiny problem learned exactly, checkpoints, the target-update
 // schedule, resume = uninterrupted, and configuration errors.
+#include <atomic>
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -239,6 +240,26 @@ TEST_CASE("dqn: a run interrupted and resumed equals the uninterrupted run") {
     fs::remove_all(a);
     fs::remove_all(b);
   }
+}
+
+TEST_CASE("dqn: a stop request during the last episode still completes the run") {
+  // The request arrives at the last step (its target update): nothing is left to train, so the
+  // run writes its summary instead of a checkpoint that --resume would refuse as complete.
+  const fs::path dir = fresh_dir("stop-at-end");
+  std::atomic<bool> interrupt{false};
+  dqn::TrainOptions opt;
+  opt.config = tiny({"dqn.total_timesteps=800", "dqn.target_update_interval=400", "eval.every_steps=400"});
+  opt.run_dir = dir;
+  opt.interrupt = &interrupt;
+  opt.on_target_update = [&](std::int64_t step, const nn::Vector&, const nn::Vector&) {
+    if (step == 800) interrupt = true;
+  };
+  const auto r = dqn::train(opt);
+  CHECK(interrupt.load());
+  CHECK(r.complete);
+  CHECK(r.total_steps == 800);
+  CHECK(fs::exists(dir / "summary.json"));
+  fs::remove_all(dir);
 }
 
 TEST_CASE("dqn: a finished run folder is not overwritten") {

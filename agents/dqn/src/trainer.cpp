@@ -43,11 +43,18 @@ TrainResult train(const TrainOptions& opt) {
     const v1::DqnCheckpoint ck = read_checkpoint(last_pb);
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
     restore(state, ck, last_pb.string());
-    if (dqn.done())
+    // All steps done but no summary.json (stopped or killed between the last checkpoint and the
+    // summary): the resume below only writes the summary.
+    if (dqn.done() && fs::exists(opt.run_dir / "summary.json"))
       throw base::ConfigError(fmt::format(
           "{}: the run is complete ({} of dqn.total_timesteps = {} steps done). To train it further: "
           "pendulum-dqn train --resume {} --set dqn.total_timesteps=N (N > {}); for a new run choose another --run-dir",
           opt.run_dir.string(), k.total_steps, c.total_timesteps, opt.run_dir.string(), k.total_steps));
+    if (rc.eval.stop_at_target && k.first_target_step >= 0 && fs::exists(opt.run_dir / "summary.json"))
+      throw base::ConfigError(fmt::format(
+          "{}: the run stopped at its target score (eval.target_score = {} reached at step {}). To train it "
+          "further: pendulum-dqn train --resume {} --set eval.stop_at_target=false",
+          opt.run_dir.string(), rc.eval.target_score, k.first_target_step, opt.run_dir.string()));
     folder = experiment::RunFolder::resume(opt.run_dir, opt.run_dir, "last.pb",
                                            {ck.counters().learning_csv_bytes(), ck.counters().inference_csv_bytes()});
   }
@@ -103,7 +110,7 @@ TrainResult train(const TrainOptions& opt) {
   if (!opt.resume) save_last();
 
   // ---- The evaluation protocol (docs/evaluation.md) on the online network.
-  bool reached = false;  // eval.stop_at_target and the target score was reached
+  bool reached = rc.eval.stop_at_target && k.first_target_step >= 0;  // the run stops at the target
   auto evaluate_now = [&](std::int64_t due_step) {
     const auto r = evaluate_policy(state.learner.online(), envs.evaluation(), rc.eval);
     ++k.evaluations;
@@ -130,7 +137,7 @@ TrainResult train(const TrainOptions& opt) {
   std::int64_t pending_evaluation = -1;  // a daemon is one plant: evaluate at the episode's end
   bool stopped = false;
   float obs[sim::kObservationSize], next_obs[sim::kObservationSize];
-  while (!dqn.done()) {
+  while (!dqn.done() && !reached) {
     env::Environment& env = envs.training(k.episodes);
     to_float(env.reset(), obs);
     double episode_return = 0.0, epsilon = dqn.epsilon();
@@ -176,8 +183,10 @@ TrainResult train(const TrainOptions& opt) {
                                std::isfinite(k.best_score) ? k.best_score : NAN,
                                format_duration(double(c.total_timesteps - k.total_steps) / std::max(rate, 1e-9))));
     }
-    const bool interrupted = (opt.interrupt && opt.interrupt->load()) ||
-                             (opt.stop_after_steps >= 0 && k.total_steps >= opt.stop_after_steps && !dqn.done());
+    // A stop request after the last step is not an interruption: all that is left is the summary.
+    const bool finished = dqn.done() || reached;
+    const bool interrupted = !finished && ((opt.interrupt && opt.interrupt->load()) ||
+                                           (opt.stop_after_steps >= 0 && k.total_steps >= opt.stop_after_steps));
     if (interrupted) {
       save_last();
       log.line(wall(), fmt::format("interrupted at step {} (episode {}); resume with --resume", k.total_steps,

@@ -122,7 +122,9 @@ int cmd_train(const TrainArgs& a) {
   Agent agent(cfg, make_grid(cfg, source));
   if (resuming) {
     restore(agent, read_checkpoint(resume_dir / "checkpoint.bin"), source);
-    if (agent.finished())
+    // Finished but without summary.json (killed between the last checkpoint and the summary):
+    // the resume below only writes the summary.
+    if (agent.finished() && fs::exists(resume_dir / "summary.json"))
       throw base::ConfigError(fmt::format(
           "train --resume: the run in {} is complete ({} episodes). To train it further: pendulum-qlearn train "
           "--resume {} --set qlearning.episodes=N (N > {}, or raise qlearning.total_steps); for a new run choose "
