@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "pendulum/base/config.hpp"
+
 namespace pendulum::qlearn {
 namespace {
 
@@ -105,6 +107,9 @@ std::string metadata(const Agent& agent) {
   m += fmt::format("learning_csv_bytes: {}\ninference_csv_bytes: {}\n", p.learning_csv_bytes,
                    p.inference_csv_bytes);
   m += fmt::format("rng: [{}, {}, {}, {}]\n", p.rng.s[0], p.rng.s[1], p.rng.s[2], p.rng.s[3]);
+  // Episode k's plant is a function of (seed, k): the ranges are all a resume needs.
+  const auto& r = agent.config().env.randomize;
+  if (r.enabled()) m += fmt::format("randomize: \"{}\"\n", r.describe());
   return m;
 }
 
@@ -133,9 +138,9 @@ void write_checkpoint(const std::filesystem::path& path, const Agent& agent,
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(name + ": cannot open the checkpoint");
+  if (!in) throw base::ConfigError(name + ": cannot open the checkpoint");
   auto fail = [&](const std::string& why) -> void {
-    throw std::runtime_error(name + ": not a valid pendulum-qlearn checkpoint (" + why + ")");
+    throw base::ConfigError(name + ": not a valid pendulum-qlearn checkpoint (" + why + ")");
   };
   Fnv sum;
   auto read = [&](void* data, std::size_t n, bool checked) {
