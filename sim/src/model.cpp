@@ -329,6 +329,14 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     if (band && !band_previous && f0[1] != 0.0)  // entering the band: a few tanh widths
       h = std::min(h, kBandEntrySteps / (p_.dry_sharpness * std::fabs(f0[1])));
     band_previous = band;
+    if (eighth && !band && has_band && f0[1] * y[1] < 0.0) {
+      // Heading into the band: end the sub-step at the landing level, since one that reached
+      // into the band would be an event, retried at the cost of a whole sub-step. xdot relaxes
+      // exponentially towards the drive's terminal velocity; inv_tau is near enough its rate.
+      const double rate = p_.inv_tau, v_inf = (f0[1] + rate * y[1]) / rate;
+      const double ratio = (std::copysign(landing, y[1]) - v_inf) / (y[1] - v_inf);
+      if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
+    }
     const bool last = t + 1.01 * h >= T;
     if (last) h = T - t;
     Vec yn, fn;
