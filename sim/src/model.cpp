@@ -9,25 +9,10 @@
 namespace pendulum::sim {
 namespace {
 
+using detail::dry_tanh;
+using detail::force_of;
+
 using Vec = std::array<double, 4>;  // x, xdot, theta, thetadot
-
-// tanh rounds to exactly ±1 in double for |u| > 19.1, so skipping the call there is exact (most
-// of the time the cart is moving). Inside, expm1 gives tanh to a few ulp at half the cost of
-// std::tanh, which matters: the integrator evaluates this ~80 times per step.
-inline double dry_tanh(double u) {
-  if (std::fabs(u) > 19.5) return std::copysign(1.0, u);
-  const double e = std::expm1(2.0 * u);
-  return e / (e + 2.0);
-}
-
-inline double force_of(const Parameters& p, double xdot, double voltage, double force_noise) {
-  // Without dry friction (the basic model) skip the tanh: the same number (up to the sign of a
-  // zero), at a third of the basic model's step cost.
-  const double dry = p.f_c != 0.0 ? p.f_c * dry_tanh(p.dry_sharpness * xdot) : 0.0;
-  double f = p.M_cart * (-xdot * p.inv_tau - dry);
-  if (voltage != 0.0) f += p.M_cart * (-p.f_d + p.kU_over_tau * voltage);
-  return f + force_noise * std::fabs(f);
-}
 
 // The right-hand side with everything that is constant over one dt folded in (the voltage is
 // held), since the adaptive integrator calls it ~80 times per step.
@@ -197,22 +182,15 @@ Simulator::Simulator(const Parameters& p, IntegratorTolerance tol) : p_(p), tol_
     throw std::invalid_argument("integrator tolerance must be positive");
 }
 
-State Simulator::step(const State& s, double voltage, double force_noise, StepStats* stats) const {
-  // One test for all six: a NaN or an infinity makes the sum non-finite (so does a sum that
-  // overflows, which only a state far outside any physical range can reach: refused as well).
-  if (!std::isfinite(s.x + s.xdot + s.theta + s.thetadot + voltage + force_noise))
-    throw std::invalid_argument("Simulator::step: state, voltage and noise must be finite");
-  State next = p_.model == ModelKind::basic      ? step_basic(s, voltage, force_noise)
-               : tol_.method == Integrator::dormand_prince ? step_dormand_prince(s, voltage, force_noise, stats)
-                                                         : step_switched(s, voltage, force_noise, stats);
-  next.theta = wrap_angle(next.theta);
-  return next;
+void Simulator::refuse_non_finite() {
+  throw std::invalid_argument("Simulator::step: state, voltage and noise must be finite");
 }
 
-// The idealised model of Fig. 4a/b, exactly as the authors integrated it: one semi-implicit
-// Euler step per dt, both accelerations from the state at the start of the step.
-State Simulator::step_basic(const State& s, double voltage, double force_noise) const {
-  return basic_(s, sin_cos(s.theta), force_of(p_, s.xdot, voltage, force_noise));
+State Simulator::step_full(const State& s, double voltage, double force_noise, StepStats* stats) const {
+  State next = tol_.method == Integrator::dormand_prince ? step_dormand_prince(s, voltage, force_noise, stats)
+                                                       : step_switched(s, voltage, force_noise, stats);
+  next.theta = wrap_angle(next.theta);
+  return next;
 }
 
 // Why an adaptive explicit Dormand-Prince 5(4) rather than fixed-step RK4 or an implicit method:

@@ -37,6 +37,26 @@ inline SinCos sin_cos(double theta) {
   return {(q & 2) ? -sn : sn, ((q + 1) & 2) ? -cs : cs};
 }
 
+namespace detail {
+// tanh rounds to exactly ±1 in double for |u| > 19.1, so skipping the call there is exact (most
+// of the time the cart is moving). Inside, expm1 gives tanh to a few ulp at half the cost of
+// std::tanh, which matters: the integrator evaluates this ~80 times per step.
+inline double dry_tanh(double u) {
+  if (std::fabs(u) > 19.5) return std::copysign(1.0, u);
+  const double e = std::expm1(2.0 * u);
+  return e / (e + 2.0);
+}
+
+inline double force_of(const Parameters& p, double xdot, double voltage, double force_noise) {
+  // Without dry friction (the basic model) skip the tanh: the same number (up to the sign of a
+  // zero), at a third of the basic model's step cost.
+  const double dry = p.f_c != 0.0 ? p.f_c * dry_tanh(p.dry_sharpness * xdot) : 0.0;
+  double f = p.M_cart * (-xdot * p.inv_tau - dry);
+  if (voltage != 0.0) f += p.M_cart * (-p.f_d + p.kU_over_tau * voltage);
+  return f + force_noise * std::fabs(f);
+}
+}  // namespace detail
+
 // Cart force [N] before action noise. `voltage` is the applied motor voltage (a*U for the
 // discrete actions); the f_d asymmetry acts only while voltage != 0, as in the authors' code.
 double cart_force(const Parameters& p, double xdot, double voltage);
@@ -106,12 +126,25 @@ class Simulator {
   const Parameters& parameters() const { return p_; }
   const IntegratorTolerance& tolerance() const { return tol_; }
   State step(const State& s, double voltage, double force_noise = 0.0,
-             StepStats* stats = nullptr) const;
+             StepStats* stats = nullptr) const {
+    // One test for all six: a NaN or an infinity makes the sum non-finite (so does a sum that
+    // overflows, which only a state far outside any physical range can reach: refused as well).
+    if (!std::isfinite(s.x + s.xdot + s.theta + s.thetadot + voltage + force_noise)) refuse_non_finite();
+    if (p_.model != ModelKind::basic) return step_full(s, voltage, force_noise, stats);
+    // The idealised model of Fig. 4a/b, exactly as the authors integrated it: one semi-implicit
+    // Euler step per dt. Inline, because a call would pass the state through memory, which took a
+    // quarter of this step's time.
+    State next = basic_(s, sin_cos(s.theta), detail::force_of(p_, s.xdot, voltage, force_noise));
+    constexpr double kPi = 3.14159265358979323846;
+    if (!(next.theta > -kPi && next.theta <= kPi)) next.theta = wrap_angle(next.theta);
+    return next;
+  }
 
  private:
+  [[noreturn]] static void refuse_non_finite();
+  State step_full(const State& s, double voltage, double force_noise, StepStats* stats) const;
   State step_switched(const State& s, double voltage, double force_noise, StepStats* stats) const;
   State step_dormand_prince(const State& s, double voltage, double force_noise, StepStats* stats) const;
-  State step_basic(const State& s, double voltage, double force_noise) const;
   Parameters p_;
   IntegratorTolerance tol_;
   BasicModelStep basic_;
