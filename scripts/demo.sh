@@ -41,4 +41,5 @@ Commands to try next:
   $(rel "$bin")/pendulum-dqn train --config config/dqn-paper.yaml --run-dir runs/paper-12V     # the paper's preset, a few minutes
   $(rel "$bin")/pendulum-lli --config config/lli-sim.yaml          # a daemon in one terminal, then in another:
   $(rel "$bin")/pendulum-dqn train --config config/dqn-fast.yaml --run-dir runs/remote --env tcp://127.0.0.1:10010
+  scripts/dashboard.py --endpoint tcp://127.0.0.1:10010 --run-dir runs/remote   # and a third: the live pendulum and the curves in a browser
 TXT
