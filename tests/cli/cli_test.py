@@ -136,14 +136,18 @@ run(a.dqn, "train", "--resume", done, expect=2,
 run(a.dqn, "train", "--resume", done, "--set", "dqn.total_timesteps=800", expect=0)
 # A run that has all its steps but lost its summary (killed between the last checkpoint and the
 # summary) is finished by --resume, not refused: the same summary, no further step.
-with open(os.path.join(done, "summary.json")) as f:
-    dqn_summary = json.load(f)
-os.remove(os.path.join(done, "summary.json"))
-run(a.dqn, "train", "--resume", done, expect=0)
-with open(os.path.join(done, "summary.json")) as f:
-    again = json.load(f)
-check(all(again[k] == dqn_summary[k] for k in ("total_steps", "episodes", "best_score", "evaluations")),
-      "pendulum-dqn: --resume of a run without its summary writes the same summary")
+def resume_without_summary(binary, run_dir, keys):
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        before = json.load(f)
+    os.remove(os.path.join(run_dir, "summary.json"))
+    run(binary, "train", "--resume", run_dir, expect=0)
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        after = json.load(f)
+    check(all(after[k] == before[k] for k in keys),
+          f"{os.path.basename(binary)}: --resume of a run without its summary writes the same summary")
+
+
+resume_without_summary(a.dqn, done, ("total_steps", "episodes", "best_score", "evaluations"))
 os.makedirs(work("not-a-run"))
 run(a.dqn, "train", "--resume", work("not-a-run"), expect=2, contains=["not a run folder"],
     absent=["config.yaml: cannot read"])
@@ -156,14 +160,7 @@ qdone = work("qdone")
 run(a.qlearn, "train", "--config", q10, "--run-dir", qdone, "--set", "qlearning.episodes=3", expect=0)
 run(a.qlearn, "train", "--resume", qdone, expect=2,
     contains=["is complete", f"--resume {qdone} --set qlearning.episodes=N"])
-with open(os.path.join(qdone, "summary.json")) as f:
-    q_summary = json.load(f)
-os.remove(os.path.join(qdone, "summary.json"))
-run(a.qlearn, "train", "--resume", qdone, expect=0)
-with open(os.path.join(qdone, "summary.json")) as f:
-    again = json.load(f)
-check(all(again[k] == q_summary[k] for k in ("total_steps", "episodes", "best_score", "final_score")),
-      "pendulum-qlearn: --resume of a run without its summary writes the same summary")
+resume_without_summary(a.qlearn, qdone, ("total_steps", "episodes", "best_score", "final_score"))
 run(a.qlearn, "train", "--resume", work("not-a-run"), expect=2, contains=["not a resumable run folder"])
 
 # ---- pendulum-baseline prints the start angles in degrees, as pendulum-dqn eval does.
