@@ -7,6 +7,7 @@ streams. Every interrupted attempt exits 130 with the "continue with" line and l
 --resume continues; the stop waits for the episode's end (a lockstep plant waits too)."""
 import argparse
 import csv
+import json
 import os
 import shutil
 import signal
@@ -98,15 +99,20 @@ with Daemon(a.lli, os.path.join(a.source, "config", "lli-sim.yaml")) as daemon:
     check(len(ref_learning) >= 40, f"the reference run has its episodes ({len(ref_learning)})")
 
     # Each chain: a fresh start interrupted at its first delay, then resumes interrupted at the
-    # next ones, then a resume to the end. Delays are seconds after the handler is in place.
-    chains = {"a": [0.0, 0.4, 1.2, 2.0], "b": [0.002, 0.15, 0.7, 1.6]}
+    # next ones, then a resume to the end. Delays are seconds after the handler is in place: the
+    # first instants, then fractions of the reference run's training time T, adding up to 0.6 T
+    # per chain, so that the signals land inside the run on a fast idle machine and a loaded one.
+    with open(os.path.join(ref, "summary.json")) as f:
+        T = json.load(f)["wall_s"]
+    chains = {"a": [0.0, 0.15 * T, 0.2 * T, 0.25 * T], "b": [0.002, 0.1 * T, 0.2 * T, 0.3 * T]}
+    print(f"reference run: {T:.2f} s of training; signals at {chains}", flush=True)
     stops = 0
     for name, delays in chains.items():
         rd = os.path.join(a.work, f"chain-{name}")
         for i, delay in enumerate(delays):
             args = ["--config", tiny, "--run-dir", rd, *sets] if i == 0 else ["--resume", rd]
             rc, out, err = train(daemon.control, args, interrupt_after=delay)
-            what = f"chain {name}, SIGINT {delay} s into {'the start' if i == 0 else 'resume ' + str(i)}"
+            what = f"chain {name}, SIGINT {delay:.3f} s into {'the start' if i == 0 else 'resume ' + str(i)}"
             if rc == 0 and os.path.exists(os.path.join(rd, "summary.json")):
                 print(f"note {what}: the run completed before the signal")
                 break
