@@ -62,7 +62,7 @@ with open(tiny) as f, open(typo, "w") as g:
 nobody = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
 
 # ---- Every program: --help 0, unknown option 2, unknown subcommand 2 (with "did you mean").
-programs = {"dqn": ["train", "eval", "run", "robustness", "bench"], "qlearn": ["train", "eval", "bench"],
+programs = {"dqn": ["train", "eval", "run", "robustness", "bench"], "qlearn": ["train", "eval", "robustness", "bench"],
             "baseline": ["eval", "bench"], "sim": ["rollout", "replay"], "lli": ["bench", "keygen"]}
 for name, subs in programs.items():
     binary = getattr(a, name)

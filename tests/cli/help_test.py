@@ -17,7 +17,7 @@ ap.add_argument("--source", required=True)
 a = ap.parse_args()
 root = pathlib.Path(a.source)
 
-SUBCOMMANDS = {"pendulum-dqn": ["train", "eval", "run", "robustness", "bench"], "pendulum-qlearn": ["train", "eval", "bench"],
+SUBCOMMANDS = {"pendulum-dqn": ["train", "eval", "run", "robustness", "bench"], "pendulum-qlearn": ["train", "eval", "robustness", "bench"],
                "pendulum-baseline": ["eval", "bench"], "pendulum-sim": ["rollout", "replay"],
                "pendulum-lli": ["bench", "keygen"]}
 binaries = {f"pendulum-{n}": getattr(a, n) for n in ("dqn", "qlearn", "baseline", "sim", "lli") if getattr(a, n)}

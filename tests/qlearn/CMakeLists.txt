@@ -26,3 +26,9 @@ if(EXISTS /usr/bin/python3)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.sh $<TARGET_FILE:pendulum-qlearn>
                    ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-plot)
 endif()
+
+# The robustness report of a Q-table on a tiny budget: the grid, a grid file, refusals.
+add_test(NAME "qlearn: robustness grid and report on a tiny budget"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pendulum-qlearn> ${PENDULUM_SOURCE_ROOT}
+          ${CMAKE_CURRENT_BINARY_DIR}/tmp-robustness)
+set_tests_properties("qlearn: robustness grid and report on a tiny budget" PROPERTIES TIMEOUT 180)

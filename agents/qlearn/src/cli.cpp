@@ -22,6 +22,7 @@
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/exit_codes.hpp"
 #include "pendulum/base/files.hpp"
+#include "pendulum/experiment/robustness.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
 #include "pendulum/qlearn/agent.hpp"
@@ -229,7 +230,9 @@ struct EvalArgs {
   std::vector<std::string> sets;
 };
 
-int cmd_eval(const EvalArgs& a) {
+// The agent of a checkpoint, with the configuration it was trained with (or `config`) and `sets`
+// applied; `program` names the client to a daemon.
+Agent agent_of_checkpoint(const EvalArgs& a, const char* program) {
   Checkpoint c = read_checkpoint(a.checkpoint);
   fs::path config_file = a.config;
   fs::path temporary;
@@ -258,9 +261,15 @@ int cmd_eval(const EvalArgs& a) {
     if (!temporary.empty() && m.rfind(temporary.string(), 0) == 0) m = source + m.substr(temporary.string().size());
     throw base::ConfigError(m);
   }
-  cfg.env.client_name = experiment::client_name("pendulum-qlearn eval", fs::path(a.checkpoint).parent_path());
+  cfg.env.client_name = experiment::client_name(program, fs::path(a.checkpoint).parent_path());
   Agent agent(cfg, make_grid(cfg, source));
   restore(agent, std::move(c), source);
+  return agent;
+}
+
+int cmd_eval(const EvalArgs& a) {
+  const Agent agent = agent_of_checkpoint(a, "pendulum-qlearn eval");
+  RunConfig cfg = agent.config();
   const EvalResult r = with_environment(cfg, [&](auto& env, auto&) { return agent.evaluate(env); });
   std::vector<double> returns, lengths, thetas;
   for (const auto& e : r.episodes) {
@@ -277,6 +286,23 @@ int cmd_eval(const EvalArgs& a) {
       .set("lengths", lengths);
   std::fputs(out.text().c_str(), stdout);
   if (!a.out.empty()) experiment::write_inference_csv(a.out, agent.progress().steps, r);
+  return 0;
+}
+
+// ---------------------------------------------------------------- robustness
+struct RobustnessArgs : EvalArgs {
+  std::string grid, label;
+};
+
+int cmd_robustness(const RobustnessArgs& a) {
+  const Agent agent = agent_of_checkpoint(a, "pendulum-qlearn robustness");
+  const RunConfig& cfg = agent.config();
+  const auto results = experiment::evaluate_grid(experiment::load_robustness_grid(a.grid), cfg.env, cfg.eval,
+                                                 [&](const sim::Observation& o) { return agent.greedy(o); });
+  const std::string label =
+      !a.label.empty() ? a.label : fmt::format("{} (step {})", a.checkpoint, agent.progress().steps);
+  experiment::write_robustness_report(a.out, results, label);
+  fmt::print("{}", experiment::robustness_markdown(results, label));
   return 0;
 }
 
@@ -403,6 +429,17 @@ int main_cli(int argc, char** argv) {
   eval->add_option("--out", ea.out, "also write the episodes as CSV, inference.csv columns (default: none)");
   eval->footer("Example: pendulum-qlearn eval --checkpoint runs/q10/qtable_best.bin");
 
+  RobustnessArgs ra;
+  auto* robust = app.add_subcommand("robustness", "the evaluation protocol on a grid of mismatched plants");
+  robust->add_option("--checkpoint", ra.checkpoint, "checkpoint.bin or qtable_best.bin")->required();
+  robust->add_option("--config", ra.config, "configuration (default: the one stored in the checkpoint)");
+  robust->add_option("--set", ra.sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
+      ->take_all();
+  robust->add_option("--grid", ra.grid, "YAML grid of plants (default: the grid of docs/robustness.md)");
+  robust->add_option("--out", ra.out, "folder for robustness.csv and robustness.md")->required();
+  robust->add_option("--label", ra.label, "the policy's name in the report (default: the checkpoint and its step)");
+  robust->footer("Example: pendulum-qlearn robustness --checkpoint runs/q10/qtable_best.bin --out runs/q10/robustness");
+
   BenchArgs ba;
   auto* bench = app.add_subcommand("bench", "training steps per second, basic and full model (JSON line, medians)");
   bench->add_option("--basic-steps", ba.basic_steps, "steps per basic-model run")
@@ -421,6 +458,7 @@ int main_cli(int argc, char** argv) {
   return base::run_program("pendulum-qlearn", [&] {
     if (*train) return cmd_train(ta);
     if (*eval) return cmd_eval(ea);
+    if (*robust) return cmd_robustness(ra);
     return cmd_bench(ba);
   });
 }

@@ -207,9 +207,12 @@ class Agent {
   template <class Env>
   EvalResult evaluate(Env& env) const {
     if constexpr (requires { env.begin_evaluation(); }) env.begin_evaluation();
-    return experiment::evaluate(env, config_.eval, config_.task.episode_steps, [this](const sim::Observation& o) {
-      return greedy_action(table_.data() + grid_.state_index(o) * kActions);
-    });
+    return experiment::evaluate(env, config_.eval, config_.task.episode_steps,
+                                [this](const sim::Observation& o) { return greedy(o); });
+  }
+  // The table's greedy action in the state `o` falls in.
+  int greedy(const sim::Observation& o) const {
+    return greedy_action(table_.data() + grid_.state_index(o) * kActions);
   }
 
  private:
