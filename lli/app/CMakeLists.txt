@@ -1,11 +1,6 @@
 # The pendulum-lli executable. Links the rig backend when lli/hw built it (libgpiod found).
-execute_process(COMMAND git describe --always --dirty
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE PENDULUM_GIT_DESCRIBE
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 add_executable(pendulum-lli main.cpp bench.cpp)
 target_link_libraries(pendulum-lli PRIVATE pendulum::lli_core CLI11::CLI11 fmt::fmt Threads::Threads)
-target_compile_definitions(pendulum-lli PRIVATE
-  PENDULUM_VERSION="${PROJECT_VERSION}+${PENDULUM_GIT_DESCRIBE}")
 if(TARGET pendulum_lli_rig)
   target_link_libraries(pendulum-lli PRIVATE pendulum_lli_rig)
   target_compile_definitions(pendulum-lli PRIVATE PENDULUM_HAVE_RIG)

@@ -11,13 +11,11 @@
 
 #include "bench.hpp"
 #include "pendulum/base/exit_codes.hpp"
+#include "pendulum/base/version.hpp"
 #include "pendulum/lli/server.hpp"
 #include "pendulum/lli/supervisor.hpp"
 #include "pendulum/lli/twin.hpp"
 
-#ifndef PENDULUM_VERSION
-#define PENDULUM_VERSION "unknown"
-#endif
 
 namespace {
 
@@ -66,7 +64,7 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
   using namespace pendulum::lli;
   Settings settings = read_settings(load_config_file(config_file, overrides, origins), config_file);
   settings.server.ready_file = ready_file;
-  settings.daemon.build_version = PENDULUM_VERSION;
+  settings.daemon.build_version = pendulum::base::build_version();
   spdlog::set_level(spdlog::level::from_str(settings.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ pendulum-lli: %v");
 
@@ -81,7 +79,7 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
   MonotonicClock clock;
   Server server(settings.server, daemon, clock, context);
   const BackendInfo& info = daemon.backend().info();
-  spdlog::info("pendulum-lli {} (protocol pendulum.v1), config {}", PENDULUM_VERSION, config_file);
+  spdlog::info("pendulum-lli {} (protocol pendulum.v1), config {}", pendulum::base::build_version(), config_file);
   spdlog::info("backend {}: {}", info.kind, info.description);
   spdlog::info("mode {}, dt {} s, U {} V, max {} V, soft limit {} m, watchdog {} ticks, lease "
                "timeout {} ms",
@@ -107,6 +105,7 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-lli: the cart-pendulum's low-level-interface daemon (twin or rig), "
                "protocol pendulum.v1 over ZeroMQ"};
+  app.set_version_flag("--version", std::string("pendulum-lli ") + pendulum::base::build_version());
   std::string config_file;
   std::vector<std::string> overrides;
   std::string mode, control, telemetry, backend, log_level, ready_file;

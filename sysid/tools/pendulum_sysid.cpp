@@ -15,6 +15,7 @@
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
 #include "pendulum/base/model_config.hpp"
+#include "pendulum/base/version.hpp"
 #include "pendulum/sysid/experiments.hpp"
 #include "pendulum/sysid/fit.hpp"
 
@@ -46,6 +47,7 @@ void write_residuals(const fs::path& file, const sysid::FitResult& r, const std:
 
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-sysid: record pendulum-lli, run identification experiments, fit the model"};
+  app.set_version_flag("--version", std::string("pendulum-sysid ") + pendulum::base::build_version());
   app.require_subcommand(1);
   std::string endpoint = "tcp://127.0.0.1:10010";
   // A rig's reset from rest waits until the pendulum hangs still (rig.reset.max_wait_s, 180 s):

@@ -7,6 +7,7 @@ holds the daemon's lease)."""
 import argparse
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -213,6 +214,23 @@ if a.lli:
     d.send_signal(signal.SIGTERM)
     d.communicate(timeout=30)
     check(d.returncode == 0, f"pendulum-lli: SIGTERM is its normal stop, 0 (got {d.returncode})")
+
+# ---- --version names the program and the build's commit; run folders record it.
+git = subprocess.run(["git", "-C", a.source, "describe", "--always", "--dirty", "--abbrev=12"],
+                     capture_output=True, text=True)
+commit = git.stdout.strip() if git.returncode == 0 else "unknown"
+for name in ("dqn", "qlearn", "baseline", "lli"):
+    binary = getattr(a, name)
+    if binary:
+        p = run(binary, "--version", expect=0)
+        # The commit of the build, which is the source's unless the tree changed since the build.
+        check(re.fullmatch(rf"pendulum-{name} \d+\.\d+\.\d+\+{re.escape(commit.removesuffix('-dirty'))}(-dirty)?",
+                           p.stdout.strip()) is not None,
+              f"pendulum-{name} --version: the program, the version and the commit {commit} ({p.stdout.strip()!r})")
+with open(os.path.join(done, "summary.json")) as f:
+    recorded = json.load(f).get("program_version", "")
+check(recorded.split("+")[-1].removesuffix("-dirty") == commit.removesuffix("-dirty"),
+      f"summary.json records the program's version and commit ({recorded!r})")
 
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)

@@ -15,6 +15,7 @@
 
 #include "pendulum/base/exit_codes.hpp"
 #include "pendulum/base/files.hpp"
+#include "pendulum/base/version.hpp"
 #include "pendulum/baseline/run.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
@@ -63,8 +64,9 @@ int run_eval(const std::filesystem::path& config, const std::vector<std::string>
     experiment::write_inference_csv(run_dir / "inference.csv", 0, result);
     base::write_file_atomically(run_dir / "plant.yaml", env::describe_plant(*env));
     // summary.json last: its presence marks the run folder complete.
-    base::write_file_atomically(run_dir / "summary.json",
-                                baseline::summary_json(result, controller, env->plant().amplitude(), wall).text());
+    experiment::Json summary = baseline::summary_json(result, controller, env->plant().amplitude(), wall);
+    summary.set("program_version", std::string(base::build_version()));
+    base::write_file_atomically(run_dir / "summary.json", summary.text());
   }
   return 0;
 }
@@ -100,6 +102,7 @@ int run_bench(const std::filesystem::path& config, const std::vector<std::string
 
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-baseline: energy swing-up + LQR balance, scored like the RL agents"};
+  app.set_version_flag("--version", std::string("pendulum-baseline ") + pendulum::base::build_version());
   app.require_subcommand(1);
   app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
              "Example: pendulum-baseline eval --config config/baseline.yaml --run-dir runs/baseline");

@@ -13,6 +13,7 @@
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/exit_codes.hpp"
+#include "pendulum/base/version.hpp"
 #include "pendulum/dqn/bench.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/config.hpp"
@@ -214,6 +215,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
 
 int main(int argc, char** argv) {
   CLI::App app{"pendulum-dqn: DQN swing-up agent (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
+  app.set_version_flag("--version", std::string("pendulum-dqn ") + pendulum::base::build_version());
   app.require_subcommand(1);
   app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
              "Example: pendulum-dqn train --config config/dqn-fast.yaml --run-dir runs/fast");

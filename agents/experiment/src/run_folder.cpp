@@ -7,6 +7,7 @@
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
+#include "pendulum/base/version.hpp"
 
 namespace pendulum::experiment {
 namespace fs = std::filesystem;
@@ -154,7 +155,9 @@ CsvBytes RunFolder::flush() {
 
 void RunFolder::write_summary(const Json& summary) {
   flush();
-  base::write_file_atomically(dir_ / "summary.json", summary.text());
+  Json with_program = summary;  // which build made the run: results stay traceable to a commit
+  with_program.set("program_version", std::string(base::build_version()));
+  base::write_file_atomically(dir_ / "summary.json", with_program.text());
 }
 
 std::string client_name(const std::string& program, const fs::path& folder_or_file) {

@@ -22,6 +22,7 @@
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/exit_codes.hpp"
 #include "pendulum/base/files.hpp"
+#include "pendulum/base/version.hpp"
 #include "pendulum/experiment/robustness.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
@@ -393,6 +394,7 @@ int cmd_bench(const BenchArgs& a) {
 
 int main_cli(int argc, char** argv) {
   CLI::App app{"pendulum-qlearn: tabular Q-learning for the cart-pendulum (the agent of Israilov et al. 2023, PLoS ONE, §4)"};
+  app.set_version_flag("--version", std::string("pendulum-qlearn ") + pendulum::base::build_version());
   app.require_subcommand(1);
   app.footer("Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error, 130 interrupted.\n"
              "Example: pendulum-qlearn train --config config/qlearning-10bins.yaml --run-dir runs/q10");
