@@ -31,3 +31,9 @@ rig:
     start: [0.1, 0.0, 0.0, 0.0]   # where the cart and pendulum are at "power-on"
     pace_wall_clock: false
     lockstep: true
+    hand:                # a rehearsal of the free swing (pendulum-sysid run): once pendulum and cart
+      angle: 0           # have been still at 0 V for rest_s, lift the pendulum to angle (rad), hold,
+      rest_s: 3.0        # let go; times: how often. angle 0: no hand. E.g.
+      lift_s: 1.0        #   --set rig.simulated.hand.angle=0.6
+      hold_s: 1.0
+      times: 1

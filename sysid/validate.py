@@ -11,8 +11,9 @@ exits 1 if any error exceeds its tolerance (omega and inv_tau: 1 %, the others: 
 --fit-delay: the delay is not given to the fit (a rig's is unknown) but fitted from 0, and its
 error is in the table too (tolerance 2 %). --rig-sim: the daemon's rig backend over its simulated
 hardware (config/lli-rig-sim.yaml: homing, resets from rest, encoders, the motor's dead zone, soft
-limit 0.27 m); only the cart's parameters are changed and identified, from cart steps alone (the
-free swing needs a hand to lift the pendulum). --real-time: the daemon runs in real time
+limit 0.27 m; no measurement noise beyond the encoders' counts): every parameter is changed and
+identified, the free swing made with the simulated rig's hand (rig.simulated.hand: it lifts the
+pendulum to 0.6 rad once it hangs still, holds it 1 s and lets go). --real-time: the daemon runs in real time
 (config/lli-sim-rt.yaml), so each case takes about a minute of wall time.
 
 usage: sysid/validate.py [--cases 12] [--seed 1] [--voltages 3,6,9,12] [--swing-seconds 20]
@@ -78,9 +79,6 @@ def factors_of(case, rng, spread):
     return {k: rng.uniform(1 - spread, 1 + spread) for k in AUTHORS}
 
 
-CART = ["inv_tau", "kU_over_tau", "f_c", "f_d"]
-
-
 def run_case(args, case, factors, workdir):
     truth = {k: AUTHORS[k] * f for k, f in factors.items()}
     rec = os.path.join(workdir, "recordings")
@@ -88,15 +86,12 @@ def run_case(args, case, factors, workdir):
     inputs = [os.path.join(rec, "swing.csv"), os.path.join(rec, "cart_steps.csv")]
     extra = ["--fit-delay", "--action-delay", "0"] if args.fit_delay else []
     if args.rig_sim:
-        truth = {k: truth[k] for k in CART}
         # The homing and the reset centre the cart at 1.5-3 V: with f_c x1.3 and k_U/tau x0.7,
-        # 1.5 V no longer moves it (as on a stiff rig, whose owner raises it the same way).
+        # 1.5 V no longer moves it (as on a stiff rig, whose owner raises it the same way). The
+        # swing: the simulated hand lifts the pendulum (0.6 rad, held 1 s) once it hangs still.
         sets = [f"rig.simulated.model.{k}={v!r}" for k, v in truth.items()] + [
-            "rig.homing.centre_min_voltage=2.5", "rig.reset.centre_min_voltage=2.5"]
+            "rig.homing.centre_min_voltage=2.5", "rig.reset.centre_min_voltage=2.5", "rig.simulated.hand.angle=0.6"]
         config = "lli-rig-sim.yaml"
-        run += ["--experiments", "cart_steps"]
-        inputs = inputs[1:]
-        extra += ["--parameters", ",".join(CART)]
     else:
         sets = RIG_MEASUREMENT + [f"twin.model.{k}={v!r}" for k, v in truth.items()] + [f"twin.seed={case + 1}"]
         config = "lli-sim-rt.yaml" if args.real_time else "lli-sim.yaml"
@@ -130,14 +125,15 @@ def main():
     ap.add_argument("--swing-seconds", type=float, default=20.0)
     ap.add_argument("--fit-delay", action="store_true", help="fit the action delay from 0 instead of giving it")
     ap.add_argument("--real-time", action="store_true", help="the daemon in real time (about a minute per case)")
-    ap.add_argument("--rig-sim", action="store_true", help="the rig backend over simulated hardware, cart only")
+    ap.add_argument("--rig-sim", action="store_true",
+                    help="the rig backend over simulated hardware (a simulated hand lifts the pendulum for the swing)")
     ap.add_argument("--lli", default=os.path.join(ROOT, "build", "bin", "pendulum-lli"))
     ap.add_argument("--sysid", default=os.path.join(ROOT, "build", "bin", "pendulum-sysid"))
     args = ap.parse_args()
     if args.rig_sim and (args.fit_delay or args.real_time):
         ap.error("--rig-sim runs in lockstep with no delay: not with --fit-delay or --real-time")
     rng = random.Random(args.seed)
-    names = (CART if args.rig_sim else list(AUTHORS)) + (["action_delay_s"] if args.fit_delay else [])
+    names = list(AUTHORS) + (["action_delay_s"] if args.fit_delay else [])
     print("| case | " + " | ".join(f"{n} true → fitted (error)" for n in names) + " | fit time |")
     print("|---|" + "---|" * (len(names) + 1))
     worst = {k: 0.0 for k in names}

@@ -21,12 +21,17 @@ namespace {
 
 std::string describe(const Recording& r) { return fmt::format("{} ({})", r.experiment, r.file.string()); }
 
-// The rows a fit uses: a swing starts where the pendulum was highest (the rig: where the hand let go).
+// The rows a fit uses: a swing starts where the hand let go, the last row of the stretch in which
+// the pendulum was held at its highest (within 2 % of the angle, at least 0.01 rad: a hand is not
+// a clamp). A twin's swing from a reset has no such stretch and starts at the reset.
 std::size_t first_row(const Recording& r, std::size_t begin, std::size_t end) {
   if (r.experiment != "swing") return begin;
   std::size_t best = begin;
   for (std::size_t i = begin; i < end; ++i)
     if (std::fabs(r.samples[i].state.theta) > std::fabs(r.samples[best].state.theta)) best = i;
+  const double highest = std::fabs(r.samples[best].state.theta);
+  const double tolerance = std::max(0.01, 0.02 * highest);
+  while (best + 1 < end && std::fabs(r.samples[best + 1].state.theta) >= highest - tolerance) ++best;
   return best;
 }
 

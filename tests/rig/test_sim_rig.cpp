@@ -103,3 +103,51 @@ TEST_CASE("rig: simulated rig: switches close at their positions - the end stop 
   CHECK(rig.true_state().x == Approx(c.end_stop));
   CHECK(rig.end_stop_hits() > 0);
 }
+
+TEST_CASE("rig: simulated rig: the hand lifts a still pendulum once, holds it and lets go", "[simrig]") {
+  SimRigConfig c;
+  c.start = State{0.0, 0.0, 0.0, 0.0};
+  c.hand.angle = 0.6;  // rest 3 s, lift 1 s, hold 1 s, once (the defaults)
+  SimRig rig(c);
+  MotorDriver motor(rig.enable(), rig.direction(), rig.pwm(), c.motor);
+  Encoder pend(rig.pendulum_encoder());
+  auto at = [&](double s) {
+    rig.sleep_until(std::llround(s * 1e9));
+    pend.poll();
+    return rig.true_state();
+  };
+  // With the motor pushing, nothing is still: no lift.
+  motor.enable();
+  motor.apply(3.0);
+  CHECK(std::fabs(at(4.0).theta) < 0.3);
+  motor.disable();
+  const double pushed_until = 4.0;
+  // Still again (the cart coasts to rest, the pendulum settles) then 3 s of rest and a 1 s lift.
+  double lifted_at = -1.0;
+  for (double t = pushed_until; t < 300.0 && lifted_at < 0.0; t += 0.05)
+    if (std::fabs(at(t).theta - 0.6) < 1e-9) lifted_at = t;
+  REQUIRE(lifted_at > pushed_until + 4.0);  // at least 3 s still + 1 s of lifting
+  // Held: the angle does not move for the hold.
+  CHECK(at(lifted_at + 0.9).theta == Approx(0.6).margin(1e-12));
+  CHECK(at(lifted_at + 0.9).thetadot == 0.0);
+  // Let go: it swings back through the bottom, and the encoder saw it all.
+  double lowest = 1.0;
+  for (double t = lifted_at + 1.0; t < lifted_at + 3.0; t += 0.01) lowest = std::min(lowest, at(t).theta);
+  CHECK(lowest < -0.4);
+  const double theta_from_counts = 2.0 * std::numbers::pi * pend.read().count / c.pendulum_counts_per_rev;
+  CHECK(theta_from_counts == Approx(rig.true_state().theta).margin(2.0 * std::numbers::pi / c.pendulum_counts_per_rev));
+  // Once only: after it has hung still for a long while, no second lift.
+  double highest_later = 0.0;
+  for (double t = lifted_at + 3.0; t < lifted_at + 400.0; t += 0.5)
+    highest_later = std::max(highest_later, at(t).theta > 0.0 && at(t).thetadot == 0.0 ? at(t).theta : 0.0);
+  CHECK(highest_later < 0.55);
+}
+
+TEST_CASE("rig: simulated rig: a bad hand is refused naming the key", "[simrig]") {
+  SimRigConfig c;
+  c.hand.angle = 4.0;
+  CHECK_THROWS_WITH(validate(c), Catch::Contains("hand.angle"));
+  c.hand.angle = 0.6;
+  c.hand.lift_s = 0.0;
+  CHECK_THROWS_WITH(validate(c), Catch::Contains("lift_s"));
+}

@@ -12,8 +12,8 @@ set_tests_properties("sysid: twins with parameters changed by up to 30 % are ide
                      PROPERTIES TIMEOUT 120)
 
 # The same through the rig backend over its simulated hardware (homing, resets from rest, encoders,
-# the motor's dead zone, the rig's soft limit): cart steps only.
-set(rig_test "sysid: cart steps through the rig backend on simulated hardware identify changed cart parameters within 2 % (inv_tau 1 %)")
+# the motor's dead zone, the rig's soft limit), the free swing lifted by the simulated hand.
+set(rig_test "sysid: a hand-lifted swing and cart steps through the rig backend on simulated hardware identify every parameter within 2 % (omega, inv_tau 1 %)")
 add_test(NAME "${rig_test}"
          COMMAND /usr/bin/python3 ${PENDULUM_SOURCE_ROOT}/sysid/validate.py --rig-sim --cases 2 --voltages 4,8,12
                  --lli $<TARGET_FILE:pendulum-lli> --sysid $<TARGET_FILE:pendulum-sysid>)

@@ -184,6 +184,15 @@ RigConfig read_rig_config(ConfigSection s) {
     k.motor.deadzone_negative = m.get<double>("motor_deadzone_negative", c.motor.deadzone_negative);
     k.motor.deadzone_positive = m.get<double>("motor_deadzone_positive", c.motor.deadzone_positive);
     k.pace_wall_clock = m.get<bool>("pace_wall_clock", k.pace_wall_clock);
+    if (m.has("hand")) {
+      auto h = m.child("hand");
+      k.hand.angle = h.get<double>("angle", k.hand.angle);
+      k.hand.rest_s = h.get<double>("rest_s", k.hand.rest_s);
+      k.hand.lift_s = h.get<double>("lift_s", k.hand.lift_s);
+      k.hand.hold_s = h.get<double>("hold_s", k.hand.hold_s);
+      k.hand.times = h.get<int>("times", k.hand.times);
+      h.finish();
+    }
     c.simulated_lockstep = m.get<bool>("lockstep", c.simulated_lockstep);
     m.finish();
     try {

@@ -1,5 +1,6 @@
 #include "pendulum/lli/hw/sim_rig.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -22,6 +23,10 @@ void validate(const SimRigConfig& c) {
   if (c.cart_direction != 1 && c.cart_direction != -1) bad("cart_direction", "must be 1 or -1");
   if (!(std::fabs(c.start.x) < c.end_stop)) bad("start.x", "must be inside the end stops");
   if (c.edge_buffer < 16) bad("edge_buffer", "must be >= 16");
+  if (!(std::fabs(c.hand.angle) <= 3.0)) bad("hand.angle", "must be within [-3, 3] rad");
+  if (!(c.hand.rest_s >= 0.0 && c.hand.lift_s > 0.0 && c.hand.hold_s >= 0.0))
+    bad("hand", "rest_s and hold_s must be >= 0 s, lift_s > 0 s");
+  if (c.hand.times < 0) bad("hand.times", "must be >= 0");
   validate(c.motor);
 }
 
@@ -121,6 +126,7 @@ void SimRig::substep() {
     s.xdot = 0.0;
     ++end_stop_hits_;
   }
+  if (config_.hand.angle != 0.0 && hand_phase_ != HandPhase::done) apply_hand(s);
   double d = s.theta - state_.theta;
   d = std::remainder(d, 2.0 * std::numbers::pi);
   theta_unwrapped_ += d;
@@ -129,6 +135,48 @@ void SimRig::substep() {
   physics_ns_ += substep_ns_;
   cart_.move_to(cart_count_of(s.x), t0, physics_ns_);
   pendulum_.move_to(pendulum_count_of(theta_unwrapped_), t0, physics_ns_);
+}
+
+void SimRig::apply_hand(sim::State& s) {
+  const SimRigConfig::Hand& h = config_.hand;
+  const double dt = config_.substep_s;
+  switch (hand_phase_) {
+    case HandPhase::waiting: {
+      // Still means what a person would wait for: no visible swing, the cart at rest, 0 V.
+      const bool still = std::fabs(s.thetadot) < 0.01 && std::fabs(std::remainder(s.theta, 2 * std::numbers::pi)) < 0.01 &&
+                         std::fabs(s.xdot) < 1e-3 && motor_voltage() == 0.0;
+      hand_t_ = still ? hand_t_ + dt : 0.0;
+      if (hand_t_ >= h.rest_s) {
+        hand_phase_ = HandPhase::lifting;
+        hand_t_ = 0.0;
+        hand_from_ = s.theta;
+      }
+      return;
+    }
+    case HandPhase::lifting: {
+      // A smooth lift (smoothstep in time): the angle and its rate, the cart left to the physics.
+      hand_t_ += dt;
+      const double u = std::min(1.0, hand_t_ / h.lift_s);
+      s.theta = hand_from_ + (h.angle - hand_from_) * u * u * (3.0 - 2.0 * u);
+      s.thetadot = (h.angle - hand_from_) * 6.0 * u * (1.0 - u) / h.lift_s;
+      if (u >= 1.0) {
+        hand_phase_ = HandPhase::holding;
+        hand_t_ = 0.0;
+      }
+      return;
+    }
+    case HandPhase::holding:
+      hand_t_ += dt;
+      s.theta = h.angle;
+      s.thetadot = 0.0;
+      if (hand_t_ >= h.hold_s) {  // let go
+        hand_phase_ = ++hand_lifts_ >= h.times ? HandPhase::done : HandPhase::waiting;
+        hand_t_ = 0.0;
+      }
+      return;
+    case HandPhase::done:
+      return;
+  }
 }
 
 bool SimRig::sleep_until(std::int64_t t_ns) {

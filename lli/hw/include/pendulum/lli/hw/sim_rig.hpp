@@ -28,6 +28,15 @@ struct SimRigConfig {
   DutyMapConfig motor{};                 // the real motor's dead zone and supply
   std::size_t edge_buffer = 65536;       // per encoder; overflow drops edges (and says so)
   bool pace_wall_clock = false;          // also sleep in real time (an interactive daemon)
+  // A hand that lifts the pendulum, as a rig owner does for the free-swing experiment: once the
+  // pendulum and cart have been still with the motor off for rest_s, it raises the pendulum to
+  // `angle` (rad) over lift_s, holds it for hold_s and lets go; at most `times` times. angle 0:
+  // no hand (the default).
+  struct Hand {
+    double angle = 0.0;
+    double rest_s = 3.0, lift_s = 1.0, hold_s = 1.0;  // rest longer than homing's 1 s of stillness
+    int times = 1;
+  } hand{};
 };
 void validate(const SimRigConfig& c);
 
@@ -98,6 +107,7 @@ class SimRig final : public Clock {
   };
 
   void substep();
+  void apply_hand(sim::State& s);  // the hand's part of a sub-step (SimRigConfig::Hand)
   std::int64_t cart_count_of(double x) const;
   std::int64_t pendulum_count_of(double theta_unwrapped) const;
 
@@ -111,6 +121,9 @@ class SimRig final : public Clock {
   double theta_unwrapped_;
   double x_origin_, theta_origin_;  // physical position of count 0
   std::uint64_t end_stop_hits_ = 0;
+  enum class HandPhase { waiting, lifting, holding, done } hand_phase_ = HandPhase::waiting;
+  double hand_t_ = 0.0, hand_from_ = 0.0;  // s in the phase; the angle the lift started from
+  int hand_lifts_ = 0;
   Out enable_, direction_;
   Pwm pwm_;
   Switch left_{*this, -1.0}, right_{*this, +1.0};
