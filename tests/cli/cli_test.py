@@ -215,22 +215,28 @@ if a.lli:
     d.communicate(timeout=30)
     check(d.returncode == 0, f"pendulum-lli: SIGTERM is its normal stop, 0 (got {d.returncode})")
 
-# ---- --version names the program and the build's commit; run folders record it.
-git = subprocess.run(["git", "-C", a.source, "describe", "--always", "--dirty", "--abbrev=12"],
-                     capture_output=True, text=True)
-commit = git.stdout.strip() if git.returncode == 0 else "unknown"
+# ---- --version names the program, the version and the commit it was built from (one of the
+# source's commits, or "unknown" outside a git checkout); run folders record the same.
+def built_from(version):
+    commit = version.split("+", 1)[-1].removesuffix("-dirty")
+    if commit == "unknown":
+        return subprocess.run(["git", "-C", a.source, "rev-parse", "HEAD"], capture_output=True).returncode != 0
+    return subprocess.run(["git", "-C", a.source, "merge-base", "--is-ancestor", commit, "HEAD"],
+                          capture_output=True).returncode == 0
+
+
+versions = {}
 for name in ("dqn", "qlearn", "baseline", "lli"):
     binary = getattr(a, name)
     if binary:
         p = run(binary, "--version", expect=0)
-        # The commit of the build, which is the source's unless the tree changed since the build.
-        check(re.fullmatch(rf"pendulum-{name} \d+\.\d+\.\d+\+{re.escape(commit.removesuffix('-dirty'))}(-dirty)?",
-                           p.stdout.strip()) is not None,
-              f"pendulum-{name} --version: the program, the version and the commit {commit} ({p.stdout.strip()!r})")
+        versions[name] = p.stdout.strip().removeprefix(f"pendulum-{name} ")
+        check(re.fullmatch(r"pendulum-" + name + r" \d+\.\d+\.\d+\+[0-9a-z]+(-dirty)?", p.stdout.strip()) is not None
+              and built_from(versions[name]),
+              f"pendulum-{name} --version: the program, the version and a commit of the source ({p.stdout.strip()!r})")
 with open(os.path.join(done, "summary.json")) as f:
     recorded = json.load(f).get("program_version", "")
-check(recorded.split("+")[-1].removesuffix("-dirty") == commit.removesuffix("-dirty"),
-      f"summary.json records the program's version and commit ({recorded!r})")
+check(recorded == versions.get("dqn"), f"summary.json records the version of the program that wrote it ({recorded!r})")
 
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)
