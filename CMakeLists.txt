@@ -10,21 +10,12 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-# -march=native is worth 2-4x on the dense maths (DQN GEMMs, the integrator); it is on for a
-# local build and must be off for packages, cross builds and an SDK installed for other machines
-# (configure with -DPENDULUM_NATIVE=OFF). It is a build option only: no exported target carries it.
-option(PENDULUM_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(PENDULUM_NATIVE "Build the project's own programs for this machine's CPU (-march=native)" ON)
 option(PENDULUM_BUILD_TESTS "Build the tests" ON)
 option(PENDULUM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 add_compile_options(-Wall -Wextra)
-if(PENDULUM_NATIVE AND NOT CMAKE_CROSSCOMPILING)
-  include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag(-march=native PENDULUM_HAS_MARCH_NATIVE)
-  if(PENDULUM_HAS_MARCH_NATIVE)
-    add_compile_options(-march=native)
-  endif()
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/native.cmake)  # -march=native, per target
 
 # Every dependency is a Debian package (scripts/bootstrap.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -61,3 +52,4 @@ endif()
 install(DIRECTORY config/ DESTINATION share/pendulum/config)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/install.cmake)  # the C++ SDK (headers, libraries, pendulumConfig.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/packaging.cmake OPTIONAL)
+pendulum_native_for_this_machine()  # last: every target of the project is defined by now

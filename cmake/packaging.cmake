@@ -1,6 +1,6 @@
 # Installation of the rig's service files, and CPack's .deb for the host architecture:
 #   cmake --install <build>                    # binaries, configs, unit under CMAKE_INSTALL_PREFIX
-#   (cd <build> && cpack -G DEB)               # pendulum_<version>_<arch>.deb
+#   (cd <build> && cpack -G DEB)               # pendulum_<version>_<arch>.deb (portable builds only)
 # A package for the Pi: configure with -DCMAKE_INSTALL_PREFIX=/usr -DPENDULUM_NATIVE=OFF, so the
 # unit names /usr/bin/... and /etc/pendulum/lli-rig.yaml. The unit's paths are fixed when CMake
 # configures, so the package uses the same prefix as the build.
@@ -99,4 +99,8 @@ file(CHMOD ${_pendulum_deb}/postinst ${_pendulum_deb}/prerm ${_pendulum_deb}/pos
      PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     "${_pendulum_deb}/postinst;${_pendulum_deb}/prerm;${_pendulum_deb}/postrm;${_pendulum_deb}/conffiles")
+# A package is for other machines: cpack refuses one whose programs were built with -march=native
+# (cmake/native.cmake; the check runs when cpack starts, before anything is packed).
+set(CPACK_PENDULUM_MARCH_NATIVE ${PENDULUM_MARCH_NATIVE})
+set(CPACK_PROJECT_CONFIG_FILE ${CMAKE_CURRENT_LIST_DIR}/cpack_portable_check.cmake)
 include(CPack)

@@ -18,3 +18,11 @@ if(CMAKE_INSTALL_PREFIX STREQUAL "/usr" AND _arch)
   set_tests_properties("package: deb metadata, contents, lintian, install" PROPERTIES
     TIMEOUT 1200 RUN_SERIAL ON SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
+
+# A package is for other machines: cpack refuses a build whose programs are -march=native.
+if(PENDULUM_MARCH_NATIVE)
+  set(_native_log ${CMAKE_CURRENT_BINARY_DIR}/cpack-native.log)
+  add_test(NAME "package: cpack refuses a build for this machine's CPU only (-march=native)"
+           COMMAND sh -c "! '${CMAKE_CPACK_COMMAND}' -G DEB -B '${CMAKE_CURRENT_BINARY_DIR}/tmp-native' > '${_native_log}' 2>&1 && grep -q 'DPENDULUM_NATIVE=OFF' '${_native_log}' && ! ls '${CMAKE_CURRENT_BINARY_DIR}'/tmp-native/*.deb 2>/dev/null"
+           WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
