@@ -13,15 +13,9 @@ bin="${PENDULUM_BUILD_DIR:-$root/build}/bin"
 out="${PENDULUM_DEMO_OUT:-$root/runs/demo}"
 rm -rf "$out"; mkdir -p "$out"
 # 1. pendulum-lli serves the simulated twin (lockstep) on a free loopback port.
-"$bin/pendulum-lli" --config "$root/config/lli-sim.yaml" --control 'tcp://127.0.0.1:*' \
-  --telemetry 'tcp://127.0.0.1:*' --ready-file "$out/lli.ready" --log-level warn > "$out/lli.log" 2>&1 &
-lli=$!
-trap 'kill $lli 2>/dev/null || true; wait $lli 2>/dev/null || true' EXIT
-for _ in $(seq 100); do [ -f "$out/lli.ready" ] && break; sleep 0.1; done
-if [ ! -f "$out/lli.ready" ]; then
-  say "pendulum-lli did not start; its log:"; cat "$out/lli.log" >&2; exit 1
-fi
-endpoint=$(sed -n 's/^control_endpoint=//p' "$out/lli.ready")
+source "$root/scripts/lli_daemon.sh"
+lli_start "$bin/pendulum-lli" "$out" --config "$root/config/lli-sim.yaml"
+endpoint="$LLI_ENDPOINT"
 say "pendulum-lli serves the twin on $endpoint; training config/dqn-fast.yaml against it until the score reaches 0.90"
 # 2. DQN learns the swing-up over the network (stops once the protocol's score reaches 0.90).
 "$bin/pendulum-dqn" train --config "$root/config/dqn-fast.yaml" --run-dir "$out/dqn" --env "$endpoint" \

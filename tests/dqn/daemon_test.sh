@@ -5,36 +5,30 @@
 set -euo pipefail
 dqn="$1"; lli="$2"; root="$3"; tmp="$4"
 rm -rf "$tmp"; mkdir -p "$tmp"
-fail() { echo "FAIL: $*" >&2; [ -f "$tmp/lli.log" ] && tail -20 "$tmp/lli.log" >&2; exit 1; }
+source "$root/scripts/lli_daemon.sh"
 
-"$lli" --config "$root/config/lli-sim.yaml" --control 'tcp://127.0.0.1:*' --telemetry 'tcp://127.0.0.1:*' \
-  --ready-file "$tmp/ready" --log-level warn > "$tmp/lli.log" 2>&1 &
-lli_pid=$!
-cleanup() { kill "$lli_pid" 2>/dev/null || true; wait "$lli_pid" 2>/dev/null || true; }
-trap cleanup EXIT
-for _ in $(seq 100); do [ -f "$tmp/ready" ] && break; kill -0 "$lli_pid" || fail "pendulum-lli exited"; sleep 0.1; done
-[ -f "$tmp/ready" ] || fail "pendulum-lli did not become ready"
-endpoint=$(sed -n 's/^control_endpoint=//p' "$tmp/ready")
+lli_start "$lli" "$tmp" --config "$root/config/lli-sim.yaml"
+endpoint="$LLI_ENDPOINT"
 
 sets=(--set env.action_noise_percent=0 --set dqn.total_timesteps=1500 --set eval.every_steps=500)
 "$dqn" train --config "$root/tests/dqn/data/tiny.yaml" --run-dir "$tmp/remote" --env "$endpoint" "${sets[@]}" \
-  || fail "train through the daemon"
+  || lli_fail "train through the daemon"
 for f in config.yaml learning.csv inference.csv best.pb last.pb train.log summary.json; do
-  [ -s "$tmp/remote/$f" ] || fail "missing $f"
+  [ -s "$tmp/remote/$f" ] || lli_fail "missing $f"
 done
-grep -q "env tcp://" "$tmp/remote/train.log" || fail "the log does not name the daemon"
-grep -q '"env": "tcp://' "$tmp/remote/summary.json" || fail "summary does not name the daemon"
-[ "$(wc -l < "$tmp/remote/learning.csv")" -gt 3 ] || fail "learning.csv has fewer than 3 episodes"
+grep -q "environment: daemon at tcp://" "$tmp/remote/train.log" || lli_fail "the log does not name the daemon"
+grep -q '"env": "tcp://' "$tmp/remote/summary.json" || lli_fail "summary does not name the daemon"
+[ "$(wc -l < "$tmp/remote/learning.csv")" -gt 3 ] || lli_fail "learning.csv has fewer than 3 episodes"
 
-"$dqn" train --config "$root/tests/dqn/data/tiny.yaml" --run-dir "$tmp/local" "${sets[@]}" || fail "local train"
+"$dqn" train --config "$root/tests/dqn/data/tiny.yaml" --run-dir "$tmp/local" "${sets[@]}" || lli_fail "local train"
 cut -d, -f1-4,6 "$tmp/remote/learning.csv" > "$tmp/remote.cut"
 cut -d, -f1-4,6 "$tmp/local/learning.csv" > "$tmp/local.cut"
-cmp -s "$tmp/remote.cut" "$tmp/local.cut" || { diff "$tmp/remote.cut" "$tmp/local.cut" | head >&2; fail "remote and local runs differ"; }
-cmp -s "$tmp/remote/inference.csv" "$tmp/local/inference.csv" || fail "remote and local evaluations differ"
+cmp -s "$tmp/remote.cut" "$tmp/local.cut" || { diff "$tmp/remote.cut" "$tmp/local.cut" | head >&2; lli_fail "remote and local runs differ"; }
+cmp -s "$tmp/remote/inference.csv" "$tmp/local/inference.csv" || lli_fail "remote and local evaluations differ"
 
-"$dqn" eval --checkpoint "$tmp/remote/best.pb" --env "$endpoint" --json > "$tmp/eval.json" || fail "eval through the daemon"
-grep -q '"score"' "$tmp/eval.json" || fail "eval printed no score"
-"$dqn" run --checkpoint "$tmp/remote/best.pb" --env "$endpoint" --episodes 2 > "$tmp/run.json" || fail "run through the daemon"
-grep -q '"episodes": 2' "$tmp/run.json" || fail "run did not report 2 episodes"
-grep -q '"inference_us": {"median": ' "$tmp/run.json" || fail "run did not report inference time"
+"$dqn" eval --checkpoint "$tmp/remote/best.pb" --env "$endpoint" --json > "$tmp/eval.json" || lli_fail "eval through the daemon"
+grep -q '"score"' "$tmp/eval.json" || lli_fail "eval printed no score"
+"$dqn" run --checkpoint "$tmp/remote/best.pb" --env "$endpoint" --episodes 2 > "$tmp/run.json" || lli_fail "run through the daemon"
+grep -q '"episodes": 2' "$tmp/run.json" || lli_fail "run did not report 2 episodes"
+grep -q '"inference_us": {"median": ' "$tmp/run.json" || lli_fail "run did not report inference time"
 echo "daemon ok"
