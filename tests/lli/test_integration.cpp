@@ -164,9 +164,9 @@ TEST_CASE("lli: random bytes, truncated envelopes, wrong versions and extra fram
   // Our client's own ids were overtaken by the raw ones above; a fresh connection is clean.
   env::LliClient fresh(daemon.control);
   const auto after = fresh.stats();
-  CHECK(after.malformed > before.malformed);
-  CHECK(after.unsupported_version == before.unsupported_version + 1);
-  CHECK(after.oversized == before.oversized + 1);
+  CHECK(after.malformed() > before.malformed());
+  CHECK(after.unsupported_version() == before.unsupported_version() + 1);
+  CHECK(after.oversized() == before.oversized() + 1);
   fresh.reset_from_rest();
   CHECK(fresh.step(2).applied_voltage == 12.0);
   CHECK(daemon.running());
@@ -271,7 +271,7 @@ TEST_CASE("lli: a client killed mid-episode leaves the daemon running at 0 V, an
   CHECK(daemon.running());
   env::LliClient next(daemon.control, 5000, "successor");
   next.reset_from_rest();
-  CHECK(next.stats().leases_lost >= 1);
+  CHECK(next.stats().leases_lost() >= 1);
   CHECK(daemon.stop() == 0);
 }
 

@@ -3,7 +3,7 @@
 # the bounds they check are in control periods (telemetry sequence numbers), not wall time.
 add_executable(test_reliability_curve test_curve.cpp)
 target_include_directories(test_reliability_curve PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../lli)
-target_link_libraries(test_reliability_curve PRIVATE pendulum::env cppzmq Catch2::Catch2WithMain)
+target_link_libraries(test_reliability_curve PRIVATE pendulum::env pendulum::proto cppzmq Catch2::Catch2WithMain)
 target_compile_definitions(test_reliability_curve PRIVATE
   PENDULUM_SOURCE_ROOT="${PENDULUM_SOURCE_ROOT}" PENDULUM_LLI_BIN="$<TARGET_FILE:pendulum-lli>")
 add_dependencies(test_reliability_curve pendulum-lli)

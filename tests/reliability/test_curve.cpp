@@ -14,6 +14,7 @@
 #include "daemon_process.hpp"
 #include "pendulum/env/lli_client.hpp"
 #include "pendulum/env/make_environment.hpp"
+#include "pendulum/v1/lli.pb.h"
 
 using namespace pendulum;
 using pendulum::lli::testing::DaemonProcess;
@@ -103,7 +104,7 @@ TEST_CASE("reliability: CURVE: an observe-only key reads but cannot take the lea
     CHECK(e.code_name() == "ERROR_CODE_PERMISSION_DENIED");
   }
   CHECK_THROWS_AS(bob.step(2), env::LliError);
-  CHECK(bob.stats().permission_denied == 2);
+  CHECK(bob.stats().permission_denied() == 2);
   // The controller is not blocked by it.
   env::LliClient alice(daemon.control, 3000, "alice", keys.of("alice"));
   alice.reset_from_rest();
@@ -133,7 +134,7 @@ TEST_CASE("reliability: CURVE: unknown keys and plain clients are refused at the
   refused(wrong_server, "wrong server key");
   // None of them reached the daemon's request handling; alice still can.
   env::LliClient alice(daemon.control, 3000, "alice", keys.of("alice"));
-  CHECK(alice.stats().requests == 1);
+  CHECK(alice.stats().requests() == 1);
   CHECK(daemon.stop() == 0);
 }
 

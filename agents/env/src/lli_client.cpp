@@ -329,15 +329,11 @@ void LliClient::release() {
   impl_->holds_lease = false;
 }
 
-RemoteStats LliClient::stats() {
+v1::Stats LliClient::stats() {
   impl_->request.mutable_stats_request();
   const auto& r = impl_->call();
   if (!r.has_stats()) throw std::runtime_error("pendulum-lli: expected Stats");
-  const auto& s = r.stats();
-  return {s.requests(), s.errors(), s.malformed(), s.oversized(), s.unsupported_version(),
-          s.out_of_order(), s.ticks(), s.overruns(), s.watchdog_fired(), s.leases_granted(),
-          s.leases_lost(), s.max_tick_latency_ns(), s.commands_superseded(),
-          s.permission_denied()};
+  return r.stats();
 }
 
 std::string LliClient::request_raw(const std::string& bytes) {

@@ -2,7 +2,8 @@
 // The C++ client of pendulum-lli (protocol pendulum.v1 over ZeroMQ, see proto/README.md), and
 // RemotePlant: the daemon behind the sim::Plant interface, so that an agent switches between
 // `--env local` and `--env tcp://host:port` with no other change. ZeroMQ and protobuf stay out
-// of this header.
+// of this header; stats() answers the protocol's own Stats message (include
+// "pendulum/v1/lli.pb.h", target pendulum::proto, to read it), so that no field list is copied.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -10,6 +11,10 @@
 #include <string>
 
 #include "pendulum/sim/environment.hpp"
+
+namespace pendulum::v1 {
+class Stats;
+}
 
 namespace pendulum::env {
 
@@ -53,13 +58,6 @@ struct RemoteInfo {
   bool lease_held_by_you = false, lease_held_by_other = false;
 };
 
-struct RemoteStats {
-  std::uint64_t requests = 0, errors = 0, malformed = 0, oversized = 0, unsupported_version = 0;
-  std::uint64_t out_of_order = 0, ticks = 0, overruns = 0, watchdog_fired = 0;
-  std::uint64_t leases_granted = 0, leases_lost = 0, max_tick_latency_ns = 0;
-  std::uint64_t commands_superseded = 0, permission_denied = 0;
-};
-
 // CURVE (encryption + authentication) towards a daemon with `security.curve: true`: the daemon's
 // public key and this client's key pair, Z85 (files from `pendulum-lli keygen NAME`: NAME.pub is
 // "<key> NAME", NAME.key has "public = ..." and "secret = ..." lines). Empty: plain ZeroMQ.
@@ -91,7 +89,7 @@ class LliClient {
   RemoteObservation step_voltage(double voltage);
   RemoteObservation observe();
   void release();
-  RemoteStats stats();
+  v1::Stats stats();  // the daemon's counters (proto/pendulum/v1/lli.proto, message Stats)
   // A new connection (after a TIMEOUT, e.g. the daemon restarted): drops anything queued on the
   // old one and forgets the lease, which a restarted daemon does not have. Call reset next.
   void reconnect();
