@@ -73,10 +73,11 @@ TrainResult train(const TrainOptions& opt) {
     plant += "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
              rc.env.randomize.describe() + "\"\n";
   base::write_file_atomically(folder->file("plant.yaml"), plant);
-  log.line(wall(), fmt::format("{} (seed {}, {} steps, batch {}, {} thread(s), target cache {}, env {})",
-                               opt.resume ? "resuming at step " + std::to_string(k.total_steps) : std::string("training"),
-                               rc.seed, c.total_timesteps, c.batch_size, state.learner.config().threads,
-                               state.learner.caches_target() ? "on" : "off", rc.env.endpoint));
+  log.start(wall(), {"pendulum-dqn train", opt.run_dir,
+                     opt.resume ? fmt::format("step {}", k.total_steps) : std::string(), rc.seed,
+                     fmt::format("{} steps", c.total_timesteps), envs.evaluation().description(),
+                     fmt::format("batch {}, {} thread(s), target cache {}", c.batch_size,
+                                 state.learner.config().threads, state.learner.caches_target() ? "on" : "off")});
   if (rc.env.randomize.enabled())
     log.line(wall(), "training plants drawn per episode: " + rc.env.randomize.describe() +
                          " (evaluations on the configured plant)");

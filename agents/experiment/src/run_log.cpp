@@ -27,6 +27,12 @@ double process_cpu_s() {
   return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+std::string format_run_start(const RunStart& s) {
+  return fmt::format("{} in {}{}: seed {}, {}, environment: {}{}", s.program, s.run_dir.string(),
+                     s.resumed_at.empty() ? std::string() : ", resuming at " + s.resumed_at, s.seed, s.budget,
+                     s.environment, s.details.empty() ? std::string() : "; " + s.details);
+}
+
 RunLog::RunLog(const std::filesystem::path& file, bool echo)
     : echo_(echo), tty_(::isatty(STDERR_FILENO) == 1) {
   file_ = std::fopen(file.c_str(), "a");

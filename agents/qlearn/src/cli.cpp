@@ -139,12 +139,11 @@ int cmd_train(const TrainArgs& a) {
   run.write_config(config_text);
   experiment::RunLog log(run.file("train.log"));
 
-  log.line(p.wall_s, fmt::format("pendulum-qlearn train{} in {}: seed {}, {} episodes{}, environment: {}",
-                                 resuming ? fmt::format(" (resumed at episode {}, step {})", p.episode, p.steps)
-                                          : std::string(),
-                                 run_dir.string(), cfg.seed, cfg.q.episodes,
-                                 cfg.q.total_steps ? fmt::format(" or {} steps", cfg.q.total_steps) : std::string(),
-                                 describe_env(cfg)));
+  log.start(p.wall_s, {"pendulum-qlearn train", run_dir,
+                       resuming ? fmt::format("episode {}, step {}", p.episode, p.steps) : std::string(), cfg.seed,
+                       fmt::format("{} episodes{}", cfg.q.episodes,
+                                   cfg.q.total_steps ? fmt::format(" or {} steps", cfg.q.total_steps) : std::string()),
+                       describe_env(cfg), std::string()});
   log.line(p.wall_s, describe_table(agent.grid()));
 
   auto save = [&](const fs::path& file) {
