@@ -24,35 +24,27 @@ from collections import defaultdict, deque
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.join(ROOT, "proto", "python"))
+sys.path.insert(0, os.path.join(ROOT, "proto", "python"))  # the client package, not installed
 import pendulum_lli as lli  # noqa: E402
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from paper_labels import paper_label  # noqa: E402
+from studies.results import PaperData, moving_average  # noqa: E402
 
 STATIC = os.path.join(ROOT, "scripts", "dashboard")
-PAPER = os.path.join(ROOT, "data", "paper")
-EPISODE_STEPS = 800
 PUSH_HZ = 25          # telemetry pushes per second to each page
 MAX_SAMPLES = 100     # per push: the strip charts need no more (lockstep publishes ~10^4/s)
-FLAG_NAMES = ("limit_reached", "watchdog_fired", "fault_latched", "clipped_command", "lease_held", "resetting")
+WINDOW = 30           # episodes in the learning curves' moving average
 
 
-def moving_average(values, n=30):
-    out, total = [], 0.0
-    for i, v in enumerate(values):
-        total += v
-        if i >= n:
-            total -= values[i - n]
-        out.append(total / min(i + 1, n))
-    return out
+def fields(message):
+    """A protobuf message's fields by name, as the schema has them (the generated descriptor)."""
+    return {f.name: getattr(message, f.name) for f in message.DESCRIPTOR.fields}
 
 
 def sample_of(obs):
     s = obs.state
     return {"seq": obs.sequence, "t": obs.timestamp_ns * 1e-9, "x": s.x, "xdot": s.xdot,
             "theta": s.theta, "thetadot": s.thetadot, "u": obs.applied_voltage,
-            "flags": {n: getattr(obs.flags, n) for n in FLAG_NAMES}}
+            "flags": fields(obs.flags)}
 
 
 def daemon_info(info):
@@ -153,7 +145,7 @@ class DaemonPoller(threading.Thread):
                     info = daemon_info(client.hello())
                     self._observe_if_quiet(client)
                     s = client.stats()
-                    stats = {f.name: getattr(s, f.name) for f in s.DESCRIPTOR.fields}
+                    stats = fields(s)
                     self.hub.publish("daemon", {"connected": True, "info": info, "stats": stats,
                                                 "error": None}, keep="daemon")
                 except lli.LliError as e:
@@ -178,27 +170,13 @@ class DaemonPoller(threading.Thread):
 def paper_curves(study, value):
     """The authors' curves (data/paper/): 30-episode moving average of the normalised return
     against cumulative steps, and the inference score every 5000 steps."""
-    def matches(r):
-        try:
-            return r["study"] == study and abs(float(r["value"]) - float(value)) < 1e-9
-        except ValueError:
-            return r["study"] == study and r["value"] == str(value)
-
-    steps, ret = [], []
-    with open(os.path.join(PAPER, "dqn_sim_learning.csv")) as f:
-        for r in csv.DictReader(f):
-            if matches(r):
-                steps.append(int(r["cumulative_steps"]))
-                ret.append(float(r["episode_return"]) / EPISODE_STEPS)
-    scores = defaultdict(list)
-    with open(os.path.join(PAPER, "dqn_sim_inference.csv")) as f:
-        for r in csv.DictReader(f):
-            if matches(r):
-                scores[int(r["train_step"])].append(float(r["episode_return"]) / EPISODE_STEPS)
-    ts = sorted(scores)
-    return {"label": paper_label(study, value),
-            "learning": [[s, round(v, 5)] for s, v in zip(steps, moving_average(ret))],
-            "inference": [[t, round(sum(scores[t]) / len(scores[t]), 5)] for t in ts]}
+    run = PaperData().run(study, value, 1.0)
+    learning = inference = []
+    if run is not None:
+        learning = [[int(s), round(v, 5)]
+                    for s, v in zip(run.learning_steps, moving_average(run.learning_returns, WINDOW))]
+        inference = [[t, round(sum(v) / len(v), 5)] for t, v in run.inference.items()]
+    return {"label": paper_label(study, value), "learning": learning, "inference": inference}
 
 
 def read_run(run_dir):
@@ -223,7 +201,7 @@ def read_run(run_dir):
 
     learning = rows("learning.csv")
     steps = [int(r["cumulative_steps"]) for r in learning]
-    ma = moving_average([r["return"] for r in learning])
+    ma = moving_average([r["return"] for r in learning], WINDOW)
     scores = defaultdict(list)
     for r in rows("inference.csv"):
         scores[int(r["train_step"])].append(r["return"])

@@ -23,24 +23,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from paper_labels import paper_label  # noqa: E402
+from studies.results import PaperData, moving_average  # noqa: E402
 
-ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-PAPER = os.path.join(ROOT, "data", "paper")
-EPISODE_STEPS = 800
-
-
-def moving_average(v, n=30):
-    v = np.asarray(v, dtype=float)
-    if len(v) == 0:
-        return v
-    c = np.cumsum(np.insert(v, 0, 0.0))
-    out = np.empty(len(v))
-    for i in range(len(v)):
-        lo = max(0, i + 1 - n)
-        out[i] = (c[i + 1] - c[lo]) / (i + 1 - lo)
-    return out
+WINDOW = 30  # episodes in the learning curve's moving average
 
 
 def read_run(d):
@@ -61,29 +47,6 @@ def read_run(d):
             "score": np.array([np.mean(scores[t]) for t in ts]), "config": cfg}
 
 
-def paper_curves(study, value):
-    def matches(r):
-        try:
-            return r["study"] == study and abs(float(r["value"]) - float(value)) < 1e-9
-        except ValueError:
-            return r["study"] == study and r["value"] == str(value)
-
-    learn_steps, learn_ret = [], []
-    with open(os.path.join(PAPER, "dqn_sim_learning.csv")) as f:
-        for r in csv.DictReader(f):
-            if matches(r):
-                learn_steps.append(int(r["cumulative_steps"]))
-                learn_ret.append(float(r["episode_return"]) / EPISODE_STEPS)
-    scores = defaultdict(list)
-    with open(os.path.join(PAPER, "dqn_sim_inference.csv")) as f:
-        for r in csv.DictReader(f):
-            if matches(r):
-                scores[int(r["train_step"])].append(float(r["episode_return"]) / EPISODE_STEPS)
-    ts = sorted(scores)
-    return (np.array(learn_steps), np.array(learn_ret), np.array(ts),
-            np.array([np.mean(scores[t]) for t in ts]))
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("runs", nargs="+")
@@ -97,15 +60,18 @@ def main():
     value = a.paper_value
     if value is None:
         value = (runs[0][1]["config"].get("model") or {}).get("U", 12.0)
-    ps, pr, pts, psc = paper_curves(a.paper_study, value)
+    paper = PaperData().run(a.paper_study, value)
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    if len(ps):
-        ax1.plot(ps, moving_average(pr), color="0.5", lw=1.5, label=paper_label(a.paper_study, value))
-        ax2.plot(pts, psc, "o-", color="0.5", ms=3, lw=1.5, label=paper_label(a.paper_study, value))
+    if paper is not None:
+        label = paper_label(a.paper_study, value)
+        ax1.plot(paper.learning_steps, moving_average(paper.learning_returns, WINDOW), color="0.5", lw=1.5,
+                 label=label)
+        ax2.plot(list(paper.inference), [np.mean(v) for v in paper.inference.values()], "o-", color="0.5",
+                 ms=3, lw=1.5, label=label)
     for d, r in runs:
         name = os.path.basename(os.path.normpath(d))
-        ax1.plot(r["steps"], moving_average(r["return"]), lw=1.2, label=name)
+        ax1.plot(r["steps"], moving_average(list(r["return"]), WINDOW), lw=1.2, label=name)
         ax2.plot(r["eval_steps"], r["score"], "o-", ms=3, lw=1.2, label=f"{name} (best {r['score'].max():.3f})"
                  if len(r["score"]) else name)
     ax1.set_xlabel("training steps")

@@ -12,7 +12,6 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import matplotlib  # noqa: E402
 
@@ -20,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from plot_trajectory import TrajectoryError, read_episodes  # noqa: E402
+from studies.results import EPISODE_STEPS  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -39,8 +39,8 @@ def main(argv=None) -> int:
                 has = ", ".join(str(k) for k in sorted(episodes))
                 raise TrajectoryError(f"{path}: no episode_index {args.episode} (has {has})")
             e = episodes[args.episode]
-            score = sum(e["reward"]) / 800  # the protocol's normalisation: 800 steps
-            ax.plot(e["t"], e["reward"], lw=1.2, label=f"{label} (return / 800 = {score:.2f})")
+            score = sum(e["reward"]) / EPISODE_STEPS  # the protocol's normalisation
+            ax.plot(e["t"], e["reward"], lw=1.2, label=f"{label} (return / {EPISODE_STEPS} = {score:.2f})")
     except TrajectoryError as err:
         print(f"plot_reward_over_time.py: {err}", file=sys.stderr)
         return 2

@@ -15,7 +15,6 @@ import math
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import matplotlib  # noqa: E402
 
@@ -24,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 from studies.cartpole import CartPoleArtist, display_angle  # noqa: E402
+from studies.results import EPISODE_STEPS  # noqa: E402
 
 COLUMNS = ["episode_index", "theta0", "step", "t", "x", "xdot", "theta", "thetadot", "action",
            "voltage", "reward"]
@@ -96,9 +96,9 @@ def panels(e: dict, title: str, path: Path, dpi: int = 80) -> None:
     cum, s = [], 0.0
     for r in e["reward"]:
         s += r
-        cum.append(s / 800)
+        cum.append(s / EPISODE_STEPS)
     ax[1, 2].plot(t, cum, color="0.3")
-    ax[1, 2].set(xlabel="t [s]", ylabel="Σ r / 800", title="normalised return so far")
+    ax[1, 2].set(xlabel="t [s]", ylabel=f"Σ r / {EPISODE_STEPS}", title="normalised return so far")
     for a in ax.flat:
         a.grid(alpha=0.3)
     fig.suptitle(title, fontsize=11)
@@ -152,9 +152,9 @@ def main(argv=None) -> int:
     if args.stride < 1:
         ap.error("--stride must be >= 1")
     e = episodes[args.episode]
-    ret = sum(e["reward"]) / 800
+    ret = sum(e["reward"]) / EPISODE_STEPS
     title = args.title or (f"{args.trajectory.stem}: episode {args.episode}, θ0 = "
-                           f"{math.degrees(e['theta0'][0]):+.1f}°, return/800 = {ret:.3f}")
+                           f"{math.degrees(e['theta0'][0]):+.1f}°, return/{EPISODE_STEPS} = {ret:.3f}")
     out = args.out or args.trajectory.with_name(f"{args.trajectory.stem}_ep{args.episode}.png")
     panels(e, title, out)
     print(f"wrote {out}")

@@ -13,7 +13,6 @@ import statistics
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from studies.plots import inference_figure, learning_figure, plateau_box_figure  # noqa: E402
 from studies.results import PaperData, collect, markdown_table, summarise  # noqa: E402

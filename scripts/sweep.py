@@ -16,7 +16,6 @@ import shlex
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from studies.results import collect, write_merged_csv  # noqa: E402
 from studies.runner import (LocalRunner, run_with_parallel, write_parallel_jobs,  # noqa: E402

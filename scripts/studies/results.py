@@ -82,6 +82,7 @@ def learning_curve(run_dir: Path, window: int = 30) -> tuple[list, list]:
 
 
 def moving_average(xs: list, window: int) -> list:
+    """The mean of each value and the (window - 1) before it (fewer at the start)."""
     out, acc = [], 0.0
     for i, x in enumerate(xs):
         acc += x
@@ -131,7 +132,14 @@ class PaperData:
         self._inference = read_csv(self.directory / "dqn_sim_inference.csv")
         self._learning = read_csv(self.directory / "dqn_sim_learning.csv")
 
-    def run(self, paper_study: str, value, scale: float) -> PaperRun | None:
+    def run(self, paper_study: str, value, scale: float = 1.0) -> PaperRun | None:
+        """One of the authors' runs: study `paper_study` at `value` (a number, or text such as a
+        command-line "12", which matches the authors' 12.0; else compared as text)."""
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                pass
         inf: dict = defaultdict(dict)
         for r in self._inference:
             if r["study"] == paper_study and values_match(value, r["value"], scale):

@@ -63,8 +63,9 @@ if(TARGET pendulum-lli)
   add_test(NAME "dqn: Ctrl-C and resume through the daemon equal an uninterrupted run"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/interrupt_test.py
                    --dqn $<TARGET_FILE:pendulum-dqn> --lli $<TARGET_FILE:pendulum-lli> --source ${PENDULUM_SOURCE_ROOT}
-                   --python-proto ${PENDULUM_PYTHON_PROTO_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/tmp-interrupt)
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/tmp-interrupt)
   set_tests_properties("dqn: Ctrl-C and resume through the daemon equal an uninterrupted run" PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PENDULUM_SOURCE_ROOT}/tests/python:${PENDULUM_PYTHON_PROTO_DIR}"
     TIMEOUT 300 RUN_SERIAL ON)
 endif()
 

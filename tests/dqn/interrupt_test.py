@@ -14,16 +14,15 @@ import subprocess
 import sys
 import time
 
+from daemon import Daemon  # tests/python and the generated pendulum/v1 on PYTHONPATH (CMakeLists.txt)
+from pendulum.v1 import dqn_checkpoint_pb2
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--dqn", required=True)
 ap.add_argument("--lli", required=True)
 ap.add_argument("--source", required=True)
-ap.add_argument("--python-proto", required=True)
 ap.add_argument("--work", required=True)
 a = ap.parse_args()
-sys.path[:0] = [os.path.join(a.source, "tests", "python"), a.python_proto]
-from daemon import Daemon  # noqa: E402
-from pendulum.v1 import dqn_checkpoint_pb2  # noqa: E402
 
 failures = []
 

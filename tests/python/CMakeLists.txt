@@ -42,5 +42,6 @@ if(TARGET pendulum-dqn)
 endif()
 
 add_test(NAME "python: plots label the authors' curves readably (paper, 12 V)"
-         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/plot_labels_test.py ${PENDULUM_SOURCE_ROOT})
-set_tests_properties("python: plots label the authors' curves readably (paper, 12 V)" PROPERTIES ENVIRONMENT "${_env}")
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/plot_labels_test.py)
+set_tests_properties("python: plots label the authors' curves readably (paper, 12 V)" PROPERTIES
+                     ENVIRONMENT "PYTHONPATH=${PENDULUM_SOURCE_ROOT}/scripts:${PENDULUM_SOURCE_ROOT}/proto/python")

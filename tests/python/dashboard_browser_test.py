@@ -26,7 +26,6 @@ import tempfile
 import threading
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from daemon import Daemon  # noqa: E402
 
 import pendulum_lli as lli  # noqa: E402

@@ -12,10 +12,8 @@ import argparse
 import os
 import random
 import subprocess
-import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from daemon import Daemon  # noqa: E402
 
 import pendulum_lli as lli  # noqa: E402

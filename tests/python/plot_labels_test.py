@@ -1,13 +1,11 @@
 #!/usr/bin/python3
 """The authors' curves in the plots carry a readable legend ("paper, 12 V"), not the authors'
 folder name ("tension-perf 12"): scripts/plot_dqn.py's legends (read from the figure it saves) and
-the dashboard's curve label."""
+the dashboard's curve label. scripts/ is on PYTHONPATH (tests/python/CMakeLists.txt)."""
 import os
 import sys
 import tempfile
 
-root = sys.argv[1]
-sys.path.insert(0, os.path.join(root, "scripts"))
 failures = []
 
 

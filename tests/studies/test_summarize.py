@@ -8,8 +8,6 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-
 from studies.results import (PaperData, moving_average, plateau_per_angle,  # noqa: E402
                              inference_table)
 

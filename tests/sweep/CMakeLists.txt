@@ -8,4 +8,4 @@ add_test(NAME "sweep: a study through Slurm and GNU parallel" COMMAND ${PENDULUM
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 # RUN_SERIAL: the study's jobs take both cores for a few seconds.
 set_tests_properties("sweep: a study through Slurm and GNU parallel" PROPERTIES
-  ENVIRONMENT "PENDULUM_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" TIMEOUT 300 RUN_SERIAL ON)
+  ENVIRONMENT "PYTHONPATH=${PENDULUM_SOURCE_ROOT}/scripts;PENDULUM_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" TIMEOUT 300 RUN_SERIAL ON)

@@ -139,7 +139,6 @@ class SchedulerCase(StudyCase):
 
 class ResumeCase(StudyCase):
     def test_an_interrupted_run_is_continued_exactly(self):
-        sys.path.insert(0, str(ROOT / "scripts"))
         from studies.study import load_study
         jobs = {j.value.label: j for j in load_study(self.study).jobs(self.out, bin_dir=BIN)}
         for label in ("12", "5.9"):  # interrupted after ~1500 steps: last.pb, no summary.json
