@@ -44,3 +44,9 @@ endif()
 add_test(NAME "python: plots label the authors' curves readably (paper, 12 V)"
          COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/plot_labels_test.py ${PENDULUM_SOURCE_ROOT})
 set_tests_properties("python: plots label the authors' curves readably (paper, 12 V)" PROPERTIES ENVIRONMENT "${_env}")
+
+add_test(NAME "python: live viewer draws theta without jumps and marks episode starts (real daemon, Agg)"
+         COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/live_viewer_test.py $<TARGET_FILE:pendulum-lli>
+                 ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/live_viewer)
+set_tests_properties("python: live viewer draws theta without jumps and marks episode starts (real daemon, Agg)"
+                     PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 300)
