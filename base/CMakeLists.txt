@@ -8,3 +8,9 @@ target_include_directories(pendulum_base PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(pendulum_base PUBLIC pendulum::sim yaml-cpp)
 target_compile_features(pendulum_base PUBLIC cxx_std_20)
+
+# The command-line conventions alone (exit codes, "did you mean" for a mistyped subcommand):
+# header-only, for programs that depend on nothing else of ours (pendulum-sim).
+add_library(pendulum_cli INTERFACE)
+add_library(pendulum::cli ALIAS pendulum_cli)
+target_include_directories(pendulum_cli INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

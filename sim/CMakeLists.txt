@@ -15,7 +15,8 @@ target_include_directories(pendulum_sim_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/io
 target_link_libraries(pendulum_sim_io PUBLIC pendulum::sim)
 
 add_executable(pendulum-sim tools/pendulum_sim.cpp)
-target_link_libraries(pendulum-sim PRIVATE pendulum::sim_io CLI11::CLI11)
+# pendulum::cli is header-only (base/include/pendulum/base/cli.hpp): the one exit-code convention.
+target_link_libraries(pendulum-sim PRIVATE pendulum::sim_io pendulum::cli CLI11::CLI11)
 install(TARGETS pendulum-sim RUNTIME DESTINATION bin)
 
 if(PENDULUM_BUILD_BENCHMARKS)

@@ -12,34 +12,7 @@ namespace {
 std::mutex g_origins_mutex;
 std::map<std::pair<std::string, std::string>, std::string> g_origins;
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
 }  // namespace
-
-std::string nearest(const std::string& word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
-  for (const auto& c : candidates) {
-    // A missing or extra suffix ("timeout" for "timeout_ms") counts as one edit.
-    const bool affix = word.size() >= 3 && c.size() >= 3 && (c.rfind(word, 0) == 0 || word.rfind(c, 0) == 0);
-    const std::size_t d = affix ? 1 : edit_distance(word, c);
-    if (d < best_distance) best_distance = d, best = c;
-  }
-  return best;
-}
 
 std::string override_origin(const std::string& file, const std::string& path) {
   std::lock_guard lock(g_origins_mutex);

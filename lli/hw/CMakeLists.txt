@@ -33,7 +33,7 @@ if(GPIOD_FOUND)
 
   # ExecStopPost helper of the systemd unit: enable and direction low, PWM off.
   add_executable(pendulum-lli-safe-pins tools/safe_pins.cpp)
-  target_link_libraries(pendulum-lli-safe-pins PRIVATE pendulum::lli_rig yaml-cpp)
+  target_link_libraries(pendulum-lli-safe-pins PRIVATE pendulum::lli_rig pendulum::cli CLI11::CLI11 yaml-cpp)
   install(TARGETS pendulum-lli-safe-pins RUNTIME DESTINATION bin)
 endif()
 

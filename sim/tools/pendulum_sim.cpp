@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "pendulum/base/cli.hpp"
 #include "pendulum/sim/model.hpp"
 #include "pendulum/sim/task.hpp"
 #include "pendulum/sim/trajectory_csv.hpp"
@@ -211,7 +212,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return pendulum::base::exit_for_parse_error(app, e, argc, argv);
   }
   try {
     const sim::Integrator method = sim::parse_integrator(integrator);

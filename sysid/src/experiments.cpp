@@ -115,6 +115,13 @@ class Recorder {
   int segment_ = -1;
 };
 
+// One period at `v`, unless the plan's stop request (Ctrl-C) came: then the experiment ends here,
+// its recording holding what was answered so far, and the caller's client releases the lease.
+env::RemoteObservation step(env::LliClient& client, const ExperimentPlan& plan, double v) {
+  if (plan.stop && plan.stop()) throw Interrupted("interrupted");
+  return client.step_voltage(v);
+}
+
 double step_distance(const ExperimentPlan& plan, const env::RemoteInfo& info) {
   if (plan.distance > 0.0) {
     if (info.soft_limit > 0.0 && plan.distance > 0.8 * info.soft_limit)
@@ -134,7 +141,7 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
   const int periods = int(std::lround(plan.swing_seconds / info.dt));
   if (info.arbitrary_reset) {
     w.write(client.reset_to(sim::State{0.0, 0.0, plan.swing_angle, 0.0}), 0);
-    for (int k = 0; k < periods; ++k) w.write(client.step_voltage(0.0), 0);
+    for (int k = 0; k < periods; ++k) w.write(step(client, plan, 0.0), 0);
     return w.finish();
   }
   // The rig resets only from rest: the user lifts the pendulum and lets it go, the cart at 0 V
@@ -147,7 +154,7 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
   const int wait_periods = int(std::lround(plan.release_wait_s / info.dt));
   int k = 0;
   for (; k < wait_periods; ++k) {
-    const auto o = client.step_voltage(0.0);
+    const auto o = step(client, plan, 0.0);
     w.write(o, 0);
     if (std::fabs(o.state.theta) > 0.5 * plan.swing_angle) break;
   }
@@ -158,12 +165,12 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
   // Wait for the release (the angle falls below its largest value), then record.
   double highest = 0.0;
   for (int j = 0; j < wait_periods; ++j) {
-    const auto o = client.step_voltage(0.0);
+    const auto o = step(client, plan, 0.0);
     w.write(o, 0);
     highest = std::max(highest, std::fabs(o.state.theta));
     if (std::fabs(o.state.theta) < 0.5 * highest) break;
   }
-  for (int j = 0; j < periods; ++j) w.write(client.step_voltage(0.0), 0);
+  for (int j = 0; j < periods; ++j) w.write(step(client, plan, 0.0), 0);
   return w.finish();
 }
 
@@ -188,7 +195,7 @@ std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
       for (int k = 0; k < timeout; ++k) {
         const double ahead = o.state.x + kLookAhead_s * o.state.xdot;
         if ((v > 0 && ahead >= target) || (v < 0 && ahead <= target)) return;
-        o = client.step_voltage(v);
+        o = step(client, plan, v);
         w.write(o, segment);
       }
     };
@@ -197,7 +204,7 @@ std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
       drive(-sign * U, -sign * D);
       drive(sign * U, 0.0);
       for (int k = 0; k < settle; ++k) {
-        o = client.step_voltage(0.0);
+        o = step(client, plan, 0.0);
         w.write(o, segment);
       }
     }

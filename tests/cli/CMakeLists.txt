@@ -4,6 +4,12 @@ set(_programs --dqn $<TARGET_FILE:pendulum-dqn> --qlearn $<TARGET_FILE:pendulum-
 if(TARGET pendulum-lli)
   list(APPEND _programs --lli $<TARGET_FILE:pendulum-lli>)
 endif()
+if(TARGET pendulum-sysid)
+  list(APPEND _programs --sysid $<TARGET_FILE:pendulum-sysid>)
+endif()
+if(TARGET pendulum-lli-safe-pins)  # (a build with libgpiod)
+  list(APPEND _programs --safe-pins $<TARGET_FILE:pendulum-lli-safe-pins>)
+endif()
 add_test(NAME "cli: exit codes 0/1/2/130 and errors that blame the right thing, in every program"
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py ${_programs}
                  --source ${PENDULUM_SOURCE_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/tmp)

@@ -15,7 +15,7 @@ import sys
 import time
 
 ap = argparse.ArgumentParser()
-for name in ("dqn", "qlearn", "baseline", "sim", "lli"):
+for name in ("dqn", "qlearn", "baseline", "sim", "lli", "sysid", "safe-pins"):
     ap.add_argument(f"--{name}")
 ap.add_argument("--source", required=True)
 ap.add_argument("--work", required=True)
@@ -37,14 +37,17 @@ def check(cond, what):
         failures.append(what)
 
 
-def run(binary, *args, expect, contains=(), absent=(), timeout=120):
+def run(binary, *args, expect, contains=(), absent=(), first=None, timeout=120):
+    """`first`: what the first line of the output must begin with (the message a user reads)."""
     p = subprocess.run([binary, *args], capture_output=True, text=True, timeout=timeout)
     text = p.stdout + p.stderr
     what = f"{os.path.basename(binary)} {' '.join(args)}"
     ok = p.returncode == expect and all(c in text for c in contains) and not any(c in text for c in absent)
+    ok = ok and (first is None or text.startswith(first))
     if not ok:
         print(f"--- exit {p.returncode}, output:\n{text[-1500:]}", file=sys.stderr)
     check(ok, f"exit {expect}{', says ' + ' / '.join(map(repr, contains)) if contains else ''}"
+          f"{', first ' + repr(first) if first else ''}"
           f"{', not ' + ' / '.join(map(repr, absent)) if absent else ''}: {what}")
     return p
 
@@ -63,7 +66,8 @@ nobody = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
 
 # ---- Every program: --help 0, unknown option 2, unknown subcommand 2 (with "did you mean").
 programs = {"dqn": ["train", "eval", "run", "robustness", "bench"], "qlearn": ["train", "eval", "bench"],
-            "baseline": ["eval", "bench"], "sim": ["rollout", "replay"], "lli": ["bench", "keygen"]}
+            "baseline": ["eval", "bench"], "sim": ["rollout", "replay"], "lli": ["bench", "keygen"],
+            "sysid": ["record", "run", "fit"], "safe_pins": []}
 for name, subs in programs.items():
     binary = getattr(a, name)
     if not binary:
@@ -71,13 +75,23 @@ for name, subs in programs.items():
     run(binary, "--help", expect=0, contains=["Example:"])
     for sub in subs:
         run(binary, sub, "--help", expect=0, contains=["Example:"])
-    sub = {"lli": [], "sim": ["rollout"]}.get(name, ["bench"])  # no required option to report first
+    # (a subcommand without a required option, so that the unknown one is what is reported)
+    sub = {"lli": [], "safe_pins": [], "sim": ["rollout"], "sysid": ["fit", tiny]}.get(name, ["bench"])
     run(binary, *sub, "--bogus-option", expect=2, contains=["--bogus-option"])
-    if name != "lli":
-        run(binary, expect=2)
-        run(binary, "bogus", expect=2, contains=["'bogus' is not a subcommand"] if name != "sim" else [])
-run(a.dqn, "trian", expect=2, contains=["did you mean 'train'?"])
-run(a.qlearn, "evl", expect=2, contains=["did you mean 'eval'?"])
+    prog = f"pendulum-{name}"
+    if subs and name != "lli":
+        run(binary, expect=2, first=f"{prog}: a subcommand is required ({', '.join(subs)})")
+    if subs:
+        # A mistyped subcommand: our message alone, first, with the list and "did you mean";
+        # not CLI11's "A subcommand is required" / "not expected" before it.
+        for word, guess in [(subs[0][:-1] + subs[0][-1] * 2, subs[0]), ("bogus", None)]:
+            run(binary, word, expect=2, first=f"{prog}: '{word}' is not a subcommand ({', '.join(subs)})",
+                contains=[f"did you mean '{guess}'?"] if guess else [],
+                absent=["subcommand is required", "not expected", "did you mean"] if not guess else
+                ["subcommand is required", "not expected"])
+run(a.dqn, "trian", expect=2, first="pendulum-dqn: 'trian' is not a subcommand", contains=["did you mean 'train'?"])
+run(a.qlearn, "evl", expect=2, first="pendulum-qlearn: 'evl' is not a subcommand", contains=["did you mean 'eval'?"])
+run(a.sim, "rolout", expect=2, first="pendulum-sim: 'rolout' is not a subcommand", contains=["did you mean 'rollout'?"])
 
 # ---- A wrong --set blames the command line, a wrong file key blames the file; did you mean.
 run(a.dqn, "train", "--config", tiny, "--run-dir", work("d1"), "--set", "dqn.learnig_rate=1e-3", expect=2,
@@ -113,6 +127,37 @@ if a.lli:
         taken.listen()
         run(a.lli, "--config", lli_sim, "--control", f"tcp://127.0.0.1:{taken.getsockname()[1]}",
             "--telemetry", "tcp://127.0.0.1:*", expect=1, contains=["cannot bind the control socket"])
+
+# ---- pendulum-sysid: input errors 2 (named), no daemon 1.
+if a.sysid:
+    run(a.sysid, "run", "--endpoint", nobody, "--out", work("s1"), "--voltages", "4,abc", expect=2,
+        contains=["--voltages: 'abc' is not a positive number of volts"])
+    run(a.sysid, "run", "--endpoint", nobody, "--out", work("s1"), "--experiments", "swing,cart_step", expect=2,
+        contains=["unknown experiment 'cart_step'", "swing, cart_steps"], absent=["no reply"])
+    run(a.sysid, "run", "--endpoint", nobody, "--out", work("s1"), "--timeout-ms", "300", expect=1,
+        contains=["pendulum-sysid: the daemon:", "no reply from pendulum-lli"])
+    run(a.sysid, "record", "--endpoint", nobody, "--out", work("s1.csv"), "--timeout-ms", "300", expect=1,
+        contains=["no reply from pendulum-lli"])
+    run(a.sysid, "fit", work("no-such-recording.csv"), expect=2, contains=["no-such-recording.csv"])
+    run(a.sysid, "fit", tiny, expect=2, contains=["tiny.yaml: not a pendulum-sysid recording"])
+    initial = work("initial.yaml")
+    with open(initial, "w") as f:
+        f.write("model:\n  omgea: 4.9\n")
+    run(a.sysid, "fit", tiny, "--initial", initial, expect=2,
+        contains=["initial.yaml: unknown key(s) 'model.omgea' (did you mean 'model.omega'?)"])
+
+# ---- pendulum-lli-safe-pins: no pins for a twin 0, the rig's pins printed 0, pins it cannot drive 1.
+if a.safe_pins:
+    run(a.safe_pins, "--config", cfg("config", "lli-sim.yaml"), expect=0, contains=["no motor pins"])
+    run(a.safe_pins, "--config", cfg("config", "lli-rig.yaml"), "--print", expect=0, contains=["enable", "direction"])
+    run(a.safe_pins, "--config", expect=2, contains=["--config"])
+    unusable = work("rig-without-pins.yaml")
+    os.makedirs(work("no-pwm"))
+    with open(unusable, "w") as f:
+        f.write(f"backend: rig\nrig:\n  hardware: gpio\n  pins:\n    chip: no-such-gpiochip\n"
+                f"  pwm:\n    sysfs_root: {work('no-pwm')}\n")
+    run(a.safe_pins, "--config", unusable, expect=1,
+        contains=["cannot open no-such-gpiochip", "FAILED: check the motor by hand"])
 
 # ---- Runtime failures (no daemon there): 1, for every agent.
 short = ["--set", "env.timeout_ms=300"]
@@ -201,6 +246,30 @@ if a.lli:
         holder.send_signal(signal.SIGINT)
         holder.communicate(timeout=120)
         check(holder.returncode == 130, f"the lease holder stops with 130 (got {holder.returncode})")
+    # pendulum-sysid run: Ctrl-C ends the experiment at its next period, 130, the lease released.
+    if a.sysid:
+        with Daemon(a.lli, cfg("config", "lli-sim.yaml")) as daemon:
+            out_dir = work("sysid-interrupted")
+            proc = subprocess.Popen([a.sysid, "run", "--endpoint", daemon.control, "--out", out_dir,
+                                     "--experiments", "swing", "--swing-seconds", "1e6"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            swing = os.path.join(out_dir, "swing.csv")
+            deadline = time.monotonic() + 60
+            while not os.path.exists(swing) and time.monotonic() < deadline and proc.poll() is None:
+                time.sleep(0.05)
+            time.sleep(0.5)
+            proc.send_signal(signal.SIGINT)
+            try:
+                out, err = proc.communicate(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                out, err = proc.communicate()
+            check(proc.returncode == 130 and "interrupted" in err,
+                  f"pendulum-sysid run: Ctrl-C gives 130 within 20 s (got {proc.returncode}: {err[-300:]})")
+            rows = sum(1 for line in open(swing) if line[:1].isdigit()) if os.path.exists(swing) else 0
+            check(rows > 10, f"pendulum-sysid run: the interrupted recording keeps its rows ({rows})")
+            run(a.baseline, "eval", "--config", cfg("config", "baseline.yaml"), "--env", daemon.control,
+                "--set", "eval.episodes=1", expect=0)  # the lease is free again at once
     ready = work("ready")
     d = subprocess.Popen([a.lli, "--config", cfg("config", "lli-sim.yaml"), "--control", f"tcp://localhost:{port}",
                           "--telemetry", "tcp://localhost:*", "--ready-file", ready, "--log-level", "warn"],

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 ap = argparse.ArgumentParser()
-for name in ("dqn", "qlearn", "baseline", "sim", "lli"):
+for name in ("dqn", "qlearn", "baseline", "sim", "lli", "sysid", "safe-pins"):
     ap.add_argument(f"--{name}")
 ap.add_argument("--source", required=True)
 a = ap.parse_args()
@@ -19,10 +19,14 @@ root = pathlib.Path(a.source)
 
 SUBCOMMANDS = {"pendulum-dqn": ["train", "eval", "run", "robustness", "bench"], "pendulum-qlearn": ["train", "eval", "bench"],
                "pendulum-baseline": ["eval", "bench"], "pendulum-sim": ["rollout", "replay"],
-               "pendulum-lli": ["bench", "keygen"]}
-binaries = {f"pendulum-{n}": getattr(a, n) for n in ("dqn", "qlearn", "baseline", "sim", "lli") if getattr(a, n)}
+               "pendulum-lli": ["bench", "keygen"], "pendulum-sysid": ["record", "run", "fit"],
+               "pendulum-lli-safe-pins": []}
+binaries = {f"pendulum-{n}": getattr(a, n) for n in ("dqn", "qlearn", "baseline", "sim", "lli", "sysid") if getattr(a, n)}
+if a.safe_pins:
+    binaries["pendulum-lli-safe-pins"] = a.safe_pins
 READMES = ["README.md", "agents/dqn/README.md", "agents/qlearn/README.md", "agents/baseline/README.md",
-           "lli/README.md", "sim/README.md", "config/README.md", "docs/tutorial-python.md"]
+           "lli/README.md", "sim/README.md", "config/README.md", "docs/tutorial-python.md", "sysid/README.md",
+           "lli/hw/README.md", "scripts/systemd/pendulum-lli.service.in"]
 failures = []
 
 
@@ -42,6 +46,9 @@ def readme_options():
         text = path.read_text(encoding="utf-8")
         spans = re.findall(r"```[a-z]*\n(.*?)```", text, re.S)
         spans += re.findall(r"`([^`\n]+)`", re.sub(r"```[a-z]*\n.*?```", "", text, flags=re.S))
+        spans += re.findall(r"^    (\S.*)$", text, re.M)  # indented code blocks
+        if not name.endswith(".md"):
+            spans.append(text)  # a unit file: its command lines
         for span in spans:
             for line in span.replace("\\\n", " ").splitlines():
                 line = line.split(" #")[0]

@@ -3,6 +3,7 @@
 // SIGKILL or a hang killed by the watchdog) the motor driver is left disabled; it is also the
 // command to run by hand after unplugging anything. It reads only the pins from the daemon's YAML
 // (rig.pins, rig.pwm) and tolerates everything else, because it must work with any config.
+#include <CLI/CLI.hpp>
 #include <gpiod.h>
 #include <yaml-cpp/yaml.h>
 
@@ -11,6 +12,7 @@
 #include <cstring>
 #include <string>
 
+#include "pendulum/base/cli.hpp"
 #include "pendulum/lli/hw/sysfs_pwm.hpp"
 
 namespace {
@@ -41,19 +43,18 @@ bool drive_low(gpiod_chip* chip, unsigned offset, const char* what) {
 int main(int argc, char** argv) {
   std::string file;
   bool dry = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--config" && i + 1 < argc) file = argv[++i];
-    else if (a == "--help" || a == "-h") {
-      std::printf("usage: pendulum-lli-safe-pins [--config FILE] [--print]\n"
-                  "Drives the rig's enable and direction lines low and stops the PWM.\n"
-                  "Without --config the default pins (enable 23, direction 16, pwmchip0/pwm0).\n");
-      return 0;
-    } else if (a == "--print") dry = true;
-    else {
-      std::fprintf(stderr, "pendulum-lli-safe-pins: unknown argument '%s'\n", a.c_str());
-      return 2;
-    }
+  CLI::App app{"pendulum-lli-safe-pins: drives the rig's motor enable and direction lines low and stops the PWM"};
+  app.add_option("--config", file,
+                 "the daemon's YAML; only rig.pins and rig.pwm are read, anything else is tolerated (default: "
+                 "none, the default pins: enable 23, direction 16 on gpiochip0, pwmchip0/pwm0)");
+  app.add_flag("--print", dry, "print the pins that would be made safe and change nothing");
+  app.footer("Exit codes: 0 pins safe (or none to make safe: backend twin, rig.hardware simulated), 1 a line or "
+             "the PWM could not be made safe, 2 usage error.\n"
+             "Example: pendulum-lli-safe-pins --config config/lli-rig.yaml --print");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return pendulum::base::exit_for_parse_error(app, e, argc, argv);
   }
   YAML::Node rig;
   std::string backend = "rig", hardware = "gpio";
@@ -109,5 +110,5 @@ int main(int argc, char** argv) {
     ok = false;
   }
   std::fprintf(stderr, "pendulum-lli-safe-pins: %s\n", ok ? "motor pins safe" : "FAILED: check the motor by hand");
-  return ok ? 0 : 1;
+  return ok ? pendulum::base::kExitOk : pendulum::base::kExitFailure;
 }

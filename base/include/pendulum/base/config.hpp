@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "pendulum/base/cli.hpp"  // nearest()
+
 namespace pendulum::base {
 
 class ConfigError : public std::runtime_error {
@@ -27,9 +29,6 @@ YAML::Node load_config(const std::filesystem::path& file,
 
 // The command-line origin of key `path` of `file` if an override set it, else "".
 std::string override_origin(const std::string& file, const std::string& path);
-
-// The candidate closest to `word` if it is a plausible typo of it (a few edits away), else "".
-std::string nearest(const std::string& word, const std::vector<std::string>& candidates);
 
 // One mapping of the file; records the keys read so that finish() can refuse the others. Copies
 // share the record, so a section can be handed to a function that reads part of it.

@@ -3,6 +3,7 @@
 // limit, watchdog), each from a reset: the protocol lives here and nowhere else.
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,14 @@ struct ExperimentPlan {
   double distance = 0.0;           // m
   double phase_timeout_s = 4.0;    // a phase that has not reached its target by then ends
   double settle_s = 1.0;
+  // Asked before every period: true (Ctrl-C) ends the experiment with Interrupted.
+  std::function<bool()> stop;
+};
+
+// An experiment ended by its plan's stop request; the recording holds the periods before it.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 // What an experiment tells its user (the rig's instructions, progress); may be empty.
