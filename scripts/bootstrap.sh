@@ -10,7 +10,7 @@ if [ -n "${PENDULUM_ARCH:-}" ] && [ "$PENDULUM_ARCH" != "$(dpkg --print-architec
 fi
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config ccache
   libeigen3-dev libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev catch2 libbenchmark-dev
   libgpiod-dev libsystemd-dev systemd
@@ -68,7 +68,7 @@ first_error() {  # the first compiler/linker/cmake error of a log, with a little
 
 if [ ! -f "$build/CMakeCache.txt" ]; then
   say "configuring $build (cmake, Release)"
-  launcher=()  # ccache, where installed, makes a rebuild in a fresh clone or folder cheap
+  launcher=()  # ccache makes a rebuild in a fresh clone or folder cheap
   if command -v ccache >/dev/null && [ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ]; then
     launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
   fi
@@ -80,6 +80,9 @@ fi
 # empty means everything (the test command).
 targets=()
 for t in ${PENDULUM_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
+# ccache hashes paths under the clone relative to it, so another clone of the same sources (CI's)
+# reuses what this one compiled.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
 bootstrap_t0=$SECONDS
 say "building ${PENDULUM_BUILD_TARGETS:-everything} with $(nproc) jobs (a first build takes minutes; later ones only rebuild what changed)"
 set +e
