@@ -20,7 +20,7 @@ log:
   level: info
   stats_interval_s: 60
 realtime:
-  priority: 50           # SCHED_FIFO for the control thread (the unit allows it)
+  priority: 50           # SCHED_FIFO for the control thread, libzmq's I/O thread one below (the unit allows it)
   lock_memory: true
 
 rig:

@@ -76,6 +76,13 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
   Daemon daemon(settings.daemon, make_backend(settings));
   apply_realtime(settings.realtime);
   zmq::context_t context(1);
+  if (settings.realtime.priority > 1) {
+    // libzmq's I/O thread carries every request to the loop, so it must come before other
+    // processes (or a connection storm delays the controller's steps), but after the loop: at
+    // the loop's own priority it could hold the loop's core through a burst of handshakes.
+    context.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
+    context.set(zmq::ctxopt::thread_priority, settings.realtime.priority - 1);
+  }
   MonotonicClock clock;
   Server server(settings.server, daemon, clock, context);
   const BackendInfo& info = daemon.backend().info();

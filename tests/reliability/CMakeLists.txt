@@ -28,12 +28,13 @@ endforeach()
 
 # Hostile clients (raw ZMTP and pyzmq, from lli.proto alone): each attack with a steady
 # real-time controller; bounds in control periods, RSS growth, SIGTERM within 1 s.
-foreach(scenario sub-1mb sub-100k sub-64mb control-64mb oversized flood churn fd-reuse hello-log
-                 reset-theta)
+foreach(scenario sub-1mb sub-100k sub-64mb control-64mb oversized flood churn churn-rt fd-reuse
+                 hello-log reset-theta)
   add_test(NAME "reliability: hostile client: ${scenario}"
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile.py ${scenario})
   set_tests_properties("reliability: hostile client: ${scenario}" PROPERTIES
-    ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 120 RESOURCE_LOCK pendulum-realtime)
+    ENVIRONMENT "${PENDULUM_RELIABILITY_ENV}" TIMEOUT 120 RESOURCE_LOCK pendulum-realtime
+    SKIP_RETURN_CODE 77)
 endforeach()
 
 # No lost work, against the agents' CLIs (built by agents/qlearn and agents/dqn).

@@ -16,7 +16,9 @@ Attacks:
   control-64mb   one 64 MB frame on the control socket, also against the lockstep daemon
   oversized      64 KiB requests (ERROR_CODE_OVERSIZED, counted) and 2 MiB ones (closed unanswered)
   flood          as many small requests as possible, 64 in flight
-  churn          connect, Hello, close, as fast as possible
+  churn          connect, Hello, close, as fast as possible (the next-tick share is a figure here)
+  churn-rt       the same against the daemon at realtime.priority 50, as the rig's config runs it:
+                 the next-tick bound holds (skipped, exit 77, where SCHED_FIFO is refused)
 Single checks:
   fd-reuse       a closed lease holder's disconnect is never applied to a newcomer on its
                  descriptor: under a flooding client, the holder resets and closes, a newcomer
@@ -26,6 +28,10 @@ Single checks:
 
     PYTHONPATH=build/python:proto/python:tests/reliability PENDULUM_LLI_BIN=build/bin/pendulum-lli \\
         /usr/bin/python3 tests/reliability/hostile.py all
+
+`--set KEY=VALUE` (repeatable, before the scenarios) passes a setting to the real-time daemon,
+e.g. `--set realtime.priority=50` to run it as the rig's config does (SCHED_FIFO: root, or the
+unit's LimitRTPRIO).
 """
 import os
 import signal
@@ -216,7 +222,11 @@ def attack_main(name, control, telemetry, seconds):
                     in_flight -= 1
     elif name == "churn":
         while time.monotonic() < end:
-            s = ctx.socket(zmq.DEALER)
+            try:
+                s = ctx.socket(zmq.DEALER)
+            except zmq.ZMQError:  # EMFILE: this process's I/O thread has not closed the last ones yet
+                time.sleep(0.001)
+                continue
             s.setsockopt(zmq.LINGER, 0)
             s.connect(control)
             s.send(envelope(1, lambda e: e.hello.__setattr__("client_name", "churn")))
@@ -249,10 +259,15 @@ def sigterm_seconds(d):
 RESULTS = []
 
 
-def real_time_attack(name):
+def real_time_attack(name, settings=(), label=None, bounded=True):
     """The attack against the real-time twin with a steady controller: figures and checks."""
     import fault_injection as fi
-    d = h.Daemon(h.SIM_RT, RT + ["lease.timeout_ms=30000"])
+    d = h.Daemon(h.SIM_RT, RT + list(settings) + ["lease.timeout_ms=30000"])
+    if "SCHED_FIFO refused" in d.log():
+        d.stop()
+        print(f"SKIPPED: {label or name} needs SCHED_FIFO (root, or the unit's LimitRTPRIO); "
+              "the daemon was refused it")
+        sys.exit(77)
     rec = h.Recorder(d.telemetry)
     agent = h.run_agent(d.control, "steady")
     lines = h.Lines(agent)
@@ -280,7 +295,7 @@ def real_time_attack(name):
     periods = st.ticks - st0.ticks
     growth = peak - rss0
     on_time = sum(x == 1 for x in during) / max(1, len(during))
-    RESULTS.append((name, "real time", len(during), on_time, max(during, default=0), overruns, periods,
+    RESULTS.append((label or name, "real time", len(during), on_time, max(during, default=0), overruns, periods,
                     st.max_tick_latency_ns / 1e6, rss0, peak, stop_s, attack_lines.lines[-1:]))
     print(f"  {name}: {attack_lines.lines[-3:]}; controller steps {len(during)}, "
           f"{100 * on_time:.1f} % at the next tick, worst {max(during, default=0)} ticks; overruns "
@@ -288,13 +303,13 @@ def real_time_attack(name):
           f"(whole run); RSS {rss0} -> peak {peak} kB; telemetry dropped {st.telemetry_dropped}, "
           f"restarts {st.telemetry_restarts}; SIGTERM -> exit in {stop_s * 1000:.0f} ms")
     h.check(len(during) >= 20, f"the controller kept stepping during the attack ({len(during)} steps)")
-    # Connection handshakes share libzmq's one I/O thread with the controller's requests: under
-    # churn a request may reach the loop after the tick it was meant for (the ticks themselves
-    # stay on time, see overruns). How many do depends on how much CPU the attacker and the
-    # machine leave: 90-93 % at the next tick at load average 15, 81 % at 35 (the previous daemon
-    # 93-98 % at 15). So for churn this is a figure, not a bound (like fast-client in
-    # fault_injection.py); its RSS, watchdog and SIGTERM checks stay.
-    if name != "churn":
+    # Connection handshakes share libzmq's one I/O thread with the controller's requests. At
+    # normal priority, on two cores shared with the attacker, a request may then reach the loop
+    # after the tick it was meant for (90-97 % at the next tick at load average 15, 81 % at 35):
+    # for plain churn that is a figure, not a bound. With realtime.priority, as the rig's config
+    # runs, the loop and the I/O thread (created after it, so SCHED_FIFO too) come first and the
+    # bound holds: that is churn-rt. RSS, watchdog and SIGTERM checks hold for every attack.
+    if bounded:
         h.check(on_time >= 0.95, f"{100 * on_time:.1f} % of its steps answered at the next tick (bound 95 %)")
         h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
     h.check_watchdog(samples, WATCHDOG)
@@ -333,9 +348,9 @@ def lockstep_attack(name):
     h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
 
 
-def scenario_attack(name, lockstep=False):
+def scenario_attack(name, lockstep=False, settings=(), label=None, bounded=True):
     def run():
-        out = real_time_attack(name)
+        out = real_time_attack(name, settings, label, bounded)
         if name == "oversized":
             answered = [l for l in out if l.startswith("OVERSIZED_ANSWERED")]
             huge = [l for l in out if l.startswith("HUGE_ANSWERED")]
@@ -477,7 +492,8 @@ SCENARIOS = {
     "control-64mb": scenario_attack("control-64mb", lockstep=True),
     "oversized": scenario_attack("oversized"),
     "flood": scenario_attack("flood"),
-    "churn": scenario_attack("churn"),
+    "churn": scenario_attack("churn", bounded=False),
+    "churn-rt": scenario_attack("churn", settings=["realtime.priority=50"], label="churn-rt"),
     "fd-reuse": fd_reuse,
     "hello-log": hello_log,
     "reset-theta": reset_theta,
@@ -501,10 +517,14 @@ if __name__ == "__main__":
     if len(sys.argv) >= 2 and sys.argv[1] == "attack":
         attack_main(sys.argv[2], sys.argv[3], sys.argv[4], float(sys.argv[5]))
         sys.exit(0)
-    names = list(SCENARIOS) if sys.argv[1:] == ["all"] else sys.argv[1:]
+    names = sys.argv[1:]
+    while len(names) >= 2 and names[0] == "--set":  # e.g. realtime.priority=50, as on the rig
+        RT.append(names[1])
+        names = names[2:]
+    names = list(SCENARIOS) if names == ["all"] else names
     if not names or any(n not in SCENARIOS for n in names):
-        sys.exit(f"usage: hostile.py {{all|{'|'.join(SCENARIOS)}}} ...")
-    failed = []
+        sys.exit(f"usage: hostile.py [--set KEY=VALUE ...] {{all|{'|'.join(SCENARIOS)}}} ...")
+    failed, skipped = [], []
     for n in names:
         print(f"hostile client: {n}")
         try:
@@ -512,9 +532,17 @@ if __name__ == "__main__":
         except h.Failure as e:
             print(f"FAILED: {e}")
             failed.append(n)
+        except SystemExit as e:
+            if e.code != 77:
+                raise
+            skipped.append(n)
     if RESULTS:
         print_table()
     if failed:
         print("failed:", " ".join(failed))
         sys.exit(1)
+    if skipped:
+        print("skipped:", " ".join(skipped))
+        if len(skipped) == len(names):
+            sys.exit(77)
     print("passed")
