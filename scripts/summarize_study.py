@@ -9,6 +9,7 @@ from whatever run folders exist under <out>/<study>/ (missing runs show as "—"
 from __future__ import annotations
 
 import argparse
+import shutil
 import statistics
 import sys
 from pathlib import Path
@@ -22,7 +23,12 @@ from studies.study import ROOT, StudyError, load_study, select_values  # noqa: E
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("study", nargs="+", help="study files (config/studies/*.yaml)")
-    ap.add_argument("--out", default="runs/studies", help="where the run folders are")
+    ap.add_argument("--out", action="append",
+                    help="where the run folders are (default runs/studies); repeatable: a run is "
+                         "taken from the first root where it is complete")
+    ap.add_argument("--archive", action="store_true",
+                    help="copy each complete run's small files (summary, configs, curves, log) "
+                         "into the docs folder, which is itself a root for --out later")
     ap.add_argument("--docs", default="docs/results/studies", help="where to write the summary")
     ap.add_argument("--paper-dir", default=str(ROOT / "data" / "paper"))
     ap.add_argument("--seeds", help="comma-separated seeds the runs were made with (as given to "
@@ -35,6 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument("--command", default="", help="the command that produced the runs, for the README")
     ap.add_argument("--note", default="", help="a paragraph for the README (budget, preset, load)")
     args = ap.parse_args(argv)
+    args.out = args.out or ["runs/studies"]
     try:
         seeds = [int(x) for x in args.seeds.split(",")] if args.seeds else None
     except ValueError:
@@ -48,7 +55,7 @@ def main(argv=None) -> int:
         except StudyError as e:
             print(f"summarize_study: {e}", file=sys.stderr)
             return 2
-        other_rows = summarise(other, collect(other.jobs(Path(args.out), seeds=seeds)), paper)
+        other_rows = summarise(other, collect_roots(other, args.out, seeds), paper)
         compare = (other.agent if other.agent != "dqn" else other.name,
                    {r.label: r.best for r in other_rows})
     for f in args.study:
@@ -66,13 +73,14 @@ def main(argv=None) -> int:
             print(f"summarize_study: {e}", file=sys.stderr)
             status = 2
             continue
-        jobs = study.jobs(Path(args.out), seeds=seeds)
-        results = collect(jobs)
+        results = collect_roots(study, args.out, seeds)
         rows = summarise(study, results, paper)
         table = markdown_table(study, rows, compare)
-        docs = (ROOT / args.docs / study.name) if not Path(args.docs).is_absolute() \
-            else Path(args.docs) / study.name
+        docs_root = (ROOT / args.docs) if not Path(args.docs).is_absolute() else Path(args.docs)
+        docs = docs_root / study.name
         docs.mkdir(parents=True, exist_ok=True)
+        if args.archive:
+            archive(study, results, docs_root, seeds)
 
         complete = [r for r in results if r.status == "complete"]
         budgets = sorted({int(r.summary["total_steps"]) for r in complete})
@@ -90,7 +98,7 @@ def main(argv=None) -> int:
                       f"complete; total wall time {sum(walls):.0f} s "
                       f"(median {statistics.median(walls):.0f} s per run).", ""]
         else:
-            lines += [f"No complete run yet under `{args.out}/{study.name}/`.", ""]
+            lines += [f"No complete run yet under `{args.out[0]}/{study.name}/`.", ""]
         if args.note:
             lines += [args.note, ""]
         todo = [r for r in results if r.status != "complete"]
@@ -128,6 +136,29 @@ def main(argv=None) -> int:
         (docs / "README.md").write_text("\n".join(lines))
         print(f"## {study.title}\n\n{table}\n-> {_rel(docs / 'README.md')}\n")
     return status
+
+
+def collect_roots(study, roots: list, seeds) -> list:
+    """Each job's result from the first root where that run is complete (else the first root's)."""
+    per_root = [collect(study.jobs(Path(r), seeds=seeds)) for r in roots]
+    return [next((r for r in alternatives if r.status == "complete"), alternatives[0])
+            for alternatives in zip(*per_root)]
+
+
+ARCHIVED = ("summary.json", "config.yaml", "plant.yaml", "learning.csv", "inference.csv", "train.log")
+
+
+def archive(study, results: list, docs_root: Path, seeds) -> None:
+    """The small files of every complete run, under the docs root in the run folders' layout, so
+    the tables and figures can be remade from the repository alone (checkpoints stay out)."""
+    for r, kept in zip(results, study.jobs(docs_root, seeds=seeds)):
+        src, dst = ROOT / r.job.run_dir, ROOT / kept.run_dir
+        if r.status != "complete" or src.resolve() == dst.resolve():
+            continue
+        dst.mkdir(parents=True, exist_ok=True)
+        for name in ARCHIVED:
+            if (src / name).is_file():
+                shutil.copyfile(src / name, dst / name)
 
 
 def _rel(p: Path) -> str:

@@ -80,6 +80,33 @@ class Summary(unittest.TestCase):
         self.assertIn("| wall per run [s] | two |", md)
         self.assertIn("| 12 | 0.95 | 0.95 ± 0.00 | 1/1 | 0.94 | +0.01 | 42 | 0.95 |", md)
 
+    def test_runs_from_two_roots_and_the_archive_in_the_docs(self):
+        """A study whose runs are split over two roots (two machines, or runs kept in the docs
+        and new ones) gives one table; --archive keeps each run's small files in the docs, from
+        which the same table is remade when the run folders are gone."""
+        study = self.tmp / "two.yaml"
+        study.write_text(STUDY)
+        old, new, docs = self.tmp / "old", self.tmp / "new", self.tmp / "docs"
+        write_run(old / "two" / "U=5.9" / "seed1", 0.80, [0.8] * 10)
+        write_run(new / "two" / "U=12" / "seed1", 0.95, [0.9, 1.0] * 5)
+        (new / "two" / "U=5.9" / "seed1").mkdir(parents=True)  # incomplete here, complete in old
+        cmd = [sys.executable, str(ROOT / "scripts" / "summarize_study.py"), str(study),
+               "--docs", str(docs), "--no-figures"]
+        r = subprocess.run(cmd + ["--out", str(new), "--out", str(old), "--archive"],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        table = (docs / "two" / "README.md").read_text()
+        self.assertIn("| 5.9 | 0.80 | 0.80 ± 0.00 | 1/1 | 0.82 | -0.02 | 42 |", table)
+        self.assertIn("| 12 | 0.95 | 0.95 ± 0.00 | 1/1 | 0.94 | +0.01 | 42 |", table)
+        kept = docs / "two" / "U=12" / "seed1"
+        self.assertEqual(sorted(p.name for p in kept.iterdir()),
+                         ["inference.csv", "learning.csv", "summary.json"])
+        shutil.rmtree(old)
+        shutil.rmtree(new)
+        r = subprocess.run(cmd + ["--out", str(docs)], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual((docs / "two" / "README.md").read_text(), table)
+
     def test_the_papers_best_scores(self):
         p = PaperData()
         run = p.run("tension-perf", 12.0, 1.0)
