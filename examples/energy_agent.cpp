@@ -5,8 +5,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <string>
 
+#include "pendulum/env/lli_client.hpp"
 #include "pendulum/env/make_environment.hpp"
+#include "pendulum/v1/lli.pb.h"  // the protocol's messages, which the client answers with
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -17,6 +20,14 @@ int main(int argc, char** argv) {
   spec.endpoint = argv[1];  // the daemon's control endpoint (or "local" for the in-process twin)
   const int episodes = argc > 2 ? std::atoi(argv[2]) : 1;
   try {
+    if (!spec.in_process()) {
+      // Who is there: the daemon's own Info message (proto/pendulum/v1/lli.proto), every field.
+      pendulum::env::LliClient client(spec.endpoint);
+      const pendulum::v1::Info info = client.hello();
+      std::printf("pendulum-lli %s (protocol %u): %s backend, dt %g s, soft limit %g m\n",
+                  info.build_version().c_str(), info.protocol_version(),
+                  std::string(pendulum::env::backend_name(info)).c_str(), info.dt(), info.soft_limit());
+    }
     auto env = pendulum::env::make_environment(spec);
     const auto caps = env->capabilities();
     std::printf("%s: lockstep %d, arbitrary reset %d, model known %d, U = %g V\n", env->description().c_str(),

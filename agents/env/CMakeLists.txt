@@ -3,4 +3,5 @@
 add_library(pendulum_env src/make_environment.cpp src/randomization.cpp src/lli_client.cpp)
 add_library(pendulum::env ALIAS pendulum_env)
 target_include_directories(pendulum_env PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pendulum_env PUBLIC pendulum::sim pendulum::base PRIVATE pendulum::proto cppzmq fmt::fmt)
+# pendulum::proto is public: the client answers with the protocol's own messages.
+target_link_libraries(pendulum_env PUBLIC pendulum::sim pendulum::base pendulum::proto PRIVATE cppzmq fmt::fmt)

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "pendulum/sysid/recording.hpp"
+#include "pendulum/v1/lli.pb.h"
 
 namespace pendulum::sysid {
 
@@ -25,8 +26,8 @@ void tell(const Say& say, const std::string& text) {
 
 // The telemetry endpoint to connect to: a daemon bound to every interface reports
 // "tcp://0.0.0.0:port"; connect to the host of the control endpoint instead.
-std::string telemetry_endpoint(env::LliClient& client, const env::RemoteInfo& info) {
-  std::string endpoint = info.telemetry_endpoint;
+std::string telemetry_endpoint(env::LliClient& client, const v1::Info& info) {
+  std::string endpoint = info.telemetry_endpoint();
   const auto any = endpoint.find("0.0.0.0");
   if (any != std::string::npos) {
     const std::string& c = client.endpoint();
@@ -44,10 +45,10 @@ std::string telemetry_endpoint(env::LliClient& client, const env::RemoteInfo& in
 // the daemon published, and a gap only where it published nothing (missed deadlines).
 class Recorder {
  public:
-  Recorder(env::LliClient& client, const env::RemoteInfo& info, const std::filesystem::path& out,
+  Recorder(env::LliClient& client, const v1::Info& info, const std::filesystem::path& out,
            const std::string& experiment, const std::map<std::string, std::string>& notes)
       : writer_(out, experiment, info, notes) {
-    if (!info.lockstep && !info.telemetry_endpoint.empty()) {
+    if (!env::lockstep(info) && !info.telemetry_endpoint().empty()) {
       observer_.emplace(telemetry_endpoint(client, info));
       observer_->next(1000);  // a subscription takes a moment to reach the publisher
     }
@@ -59,7 +60,7 @@ class Recorder {
     }
   }
   // The first write of a segment is its reset's reply; the others are ticks.
-  void write(const env::RemoteObservation& reply, int segment) {
+  void write(const v1::Observation& reply, int segment) {
     if (!observer_) {
       writer_.write(reply, segment);
       return;
@@ -72,7 +73,7 @@ class Recorder {
       writer_.write(reply, segment);
       return;
     }
-    ticks_[reply.sequence] = reply;
+    ticks_[reply.sequence()] = reply;
     poll(0);
     flush(telemetry_seen_);
   }
@@ -88,9 +89,9 @@ class Recorder {
     while (auto o = observer_->next(timeout_ms)) {
       timeout_ms = 0;
       // Before this segment's reset, or the reset itself (a twin's reset is answered at once).
-      if (o->sequence < reset_.sequence || o->timestamp_ns == reset_.timestamp_ns) continue;
-      ticks_.try_emplace(o->sequence, *o);
-      telemetry_seen_ = std::max(telemetry_seen_, o->sequence);
+      if (o->sequence() < reset_.sequence() || o->timestamp_ns() == reset_.timestamp_ns()) continue;
+      ticks_.try_emplace(o->sequence(), *o);
+      telemetry_seen_ = std::max(telemetry_seen_, o->sequence());
     }
   }
   void flush(std::uint64_t up_to) {
@@ -109,37 +110,37 @@ class Recorder {
 
   RecordingWriter writer_;
   std::optional<env::LliObserver> observer_;
-  std::map<std::uint64_t, env::RemoteObservation> ticks_;
-  env::RemoteObservation reset_{};
+  std::map<std::uint64_t, v1::Observation> ticks_;
+  v1::Observation reset_;
   std::uint64_t telemetry_seen_ = 0;
   int segment_ = -1;
 };
 
 // One period at `v`, unless the plan's stop request (Ctrl-C) came: then the experiment ends here,
 // its recording holding what was answered so far, and the caller's client releases the lease.
-env::RemoteObservation step(env::LliClient& client, const ExperimentPlan& plan, double v) {
+const v1::Observation& step(env::LliClient& client, const ExperimentPlan& plan, double v) {
   if (plan.stop && plan.stop()) throw Interrupted("interrupted");
   return client.step_voltage(v);
 }
 
-double step_distance(const ExperimentPlan& plan, const env::RemoteInfo& info) {
+double step_distance(const ExperimentPlan& plan, const v1::Info& info) {
   if (plan.distance > 0.0) {
-    if (info.soft_limit > 0.0 && plan.distance > 0.8 * info.soft_limit)
+    if (info.soft_limit() > 0.0 && plan.distance > 0.8 * info.soft_limit())
       throw std::invalid_argument(fmt::format(
           "cart steps: distance {:.3f} m is beyond 0.8 x the daemon's soft limit ({:.3f} m)",
-          plan.distance, info.soft_limit));
+          plan.distance, info.soft_limit()));
     return plan.distance;
   }
-  return std::min(0.15, 0.5 * info.soft_limit);
+  return std::min(0.15, 0.5 * info.soft_limit());
 }
 }  // namespace
 
 std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
                       const std::filesystem::path& out, const Say& say) {
-  const env::RemoteInfo info = client.hello();
+  const v1::Info info = client.hello();
   Recorder w(client, info, out, "swing", {{"swing_angle", fmt::format("{:.17g}", plan.swing_angle)}});
-  const int periods = int(std::lround(plan.swing_seconds / info.dt));
-  if (info.arbitrary_reset) {
+  const int periods = int(std::lround(plan.swing_seconds / info.dt()));
+  if (info.arbitrary_reset()) {
     w.write(client.reset_to(sim::State{0.0, 0.0, plan.swing_angle, 0.0}), 0);
     for (int k = 0; k < periods; ++k) w.write(step(client, plan, 0.0), 0);
     return w.finish();
@@ -151,12 +152,12 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
   tell(say, fmt::format("swing: lift the pendulum to about {:.0f} degrees (either side), hold it still "
                         "for a second and let it go; the cart stays at 0 V",
                         plan.swing_angle * 180.0 / std::numbers::pi));
-  const int wait_periods = int(std::lround(plan.release_wait_s / info.dt));
+  const int wait_periods = int(std::lround(plan.release_wait_s / info.dt()));
   int k = 0;
   for (; k < wait_periods; ++k) {
-    const auto o = step(client, plan, 0.0);
+    const auto& o = step(client, plan, 0.0);
     w.write(o, 0);
-    if (std::fabs(o.state.theta) > 0.5 * plan.swing_angle) break;
+    if (std::fabs(o.state().theta()) > 0.5 * plan.swing_angle) break;
   }
   if (k == wait_periods)
     throw std::runtime_error(fmt::format("swing: the pendulum was not lifted within {:.0f} s",
@@ -165,10 +166,10 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
   // Wait for the release (the angle falls below its largest value), then record.
   double highest = 0.0;
   for (int j = 0; j < wait_periods; ++j) {
-    const auto o = step(client, plan, 0.0);
+    const auto& o = step(client, plan, 0.0);
     w.write(o, 0);
-    highest = std::max(highest, std::fabs(o.state.theta));
-    if (std::fabs(o.state.theta) < 0.5 * highest) break;
+    highest = std::max(highest, std::fabs(o.state().theta()));
+    if (std::fabs(o.state().theta()) < 0.5 * highest) break;
   }
   for (int j = 0; j < periods; ++j) w.write(step(client, plan, 0.0), 0);
   return w.finish();
@@ -176,24 +177,24 @@ std::size_t run_swing(env::LliClient& client, const ExperimentPlan& plan,
 
 std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
                            const std::filesystem::path& out, const Say& say) {
-  const env::RemoteInfo info = client.hello();
+  const v1::Info info = client.hello();
   const double D = step_distance(plan, info);
   Recorder w(client, info, out, "cart_steps", {{"distance", fmt::format("{:.17g}", D)}});
-  const int timeout = int(std::lround(plan.phase_timeout_s / info.dt));
-  const int settle = int(std::lround(plan.settle_s / info.dt));
+  const int timeout = int(std::lround(plan.phase_timeout_s / info.dt()));
+  const int settle = int(std::lround(plan.settle_s / info.dt()));
   int segment = 0;
   for (double U : plan.step_voltages) {
     if (!(U > 0.0)) throw std::invalid_argument(fmt::format("cart steps: voltage {} is not positive", U));
-    U = std::min(U, info.max_voltage);
+    U = std::min(U, info.max_voltage());
     tell(say, fmt::format("cart steps: {:.2f} V, reversals at +-{:.3f} m{}", U, D,
-                          info.arbitrary_reset ? "" : " (after the rig's reset: the cart re-centred, the pendulum still)"));
-    env::RemoteObservation o = client.reset_from_rest();
+                          info.arbitrary_reset() ? "" : " (after the rig's reset: the cart re-centred, the pendulum still)"));
+    v1::Observation o = client.reset_from_rest();
     w.write(o, segment);
     // Drive at `v` until the cart would pass `target` in the direction of `v` within the
     // look-ahead (the next command acts a period, the delay and tau later); then the next phase.
     const auto drive = [&](double v, double target) {
       for (int k = 0; k < timeout; ++k) {
-        const double ahead = o.state.x + kLookAhead_s * o.state.xdot;
+        const double ahead = o.state().x() + kLookAhead_s * o.state().xdot();
         if ((v > 0 && ahead >= target) || (v < 0 && ahead <= target)) return;
         o = step(client, plan, v);
         w.write(o, segment);
@@ -215,8 +216,8 @@ std::size_t run_cart_steps(env::LliClient& client, const ExperimentPlan& plan,
 
 std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path& out, double seconds,
                              const std::function<bool()>& stop) {
-  const env::RemoteInfo info = client.hello();
-  if (info.telemetry_endpoint.empty())
+  const v1::Info info = client.hello();
+  if (info.telemetry_endpoint().empty())
     throw std::runtime_error("record: the daemon publishes no telemetry (telemetry.endpoint)");
   env::LliObserver observer(telemetry_endpoint(client, info));
   RecordingWriter w(out, "telemetry", info);
@@ -225,7 +226,7 @@ std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path
   // segment: a reset done at once (the twin's) is answered with the period it starts in, and the
   // first tick after it repeats that sequence number; a reset that takes periods (the rig's)
   // ends where flags.resetting falls.
-  std::optional<env::RemoteObservation> held;
+  std::optional<v1::Observation> held;
   int segment = 0;
   bool resetting = false;
   bool held_starts = false;
@@ -238,7 +239,7 @@ std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path
     if (seconds > 0.0 &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= seconds)
       break;
-    std::optional<env::RemoteObservation> o;
+    const v1::Observation* o = nullptr;
     try {
       o = observer.next(200);
     } catch (const std::exception&) {
@@ -246,10 +247,10 @@ std::size_t record_telemetry(env::LliClient& client, const std::filesystem::path
       throw;
     }
     if (!o) continue;
-    if (held && o->sequence == held->sequence) held_starts = true;
+    if (held && o->sequence() == held->sequence()) held_starts = true;
     write_held();
-    held_starts = resetting && !o->flags.resetting;
-    resetting = o->flags.resetting;
+    held_starts = resetting && !o->flags().resetting();
+    resetting = o->flags().resetting();
     held = *o;
   }
   write_held();

@@ -4,6 +4,8 @@
 
 #include <sstream>
 
+#include "pendulum/v1/lli.pb.h"
+
 namespace pendulum::sysid {
 
 namespace {
@@ -30,7 +32,7 @@ std::string trim(const std::string& s) {
 }  // namespace
 
 RecordingWriter::RecordingWriter(const std::filesystem::path& file, const std::string& experiment,
-                                 const env::RemoteInfo& info,
+                                 const v1::Info& info,
                                  const std::map<std::string, std::string>& notes)
     : file_(file) {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
@@ -38,35 +40,36 @@ RecordingWriter::RecordingWriter(const std::filesystem::path& file, const std::s
   if (!out_) throw RecordingError(fmt::format("{}: cannot write", file.string()));
   out_ << kMagic << "\n";
   out_ << "# experiment: " << experiment << "\n";
-  out_ << "# backend: " << info.backend << "\n";
-  out_ << "# mode: " << (info.lockstep ? "lockstep" : "real_time") << "\n";
-  out_ << "# build_version: " << info.build_version << "\n";
-  out_ << fmt::format("# dt: {:.17g}\n# max_voltage: {:.17g}\n# soft_limit: {:.17g}\n", info.dt,
-                      info.max_voltage, info.soft_limit);
-  if (info.model) {
-    out_ << fmt::format("# action_delay_s: {:.17g}\n", info.action_delay_s);
-    out_ << fmt::format("# action_noise_percent: {:.17g}\n", info.action_noise_percent);
-    out_ << "# model.kind: " << sim::to_string(info.model->model) << "\n";
+  out_ << "# backend: " << env::backend_name(info) << "\n";
+  out_ << "# mode: " << (env::lockstep(info) ? "lockstep" : "real_time") << "\n";
+  out_ << "# build_version: " << info.build_version() << "\n";
+  out_ << fmt::format("# dt: {:.17g}\n# max_voltage: {:.17g}\n# soft_limit: {:.17g}\n", info.dt(),
+                      info.max_voltage(), info.soft_limit());
+  if (const auto model = env::model_of(info)) {
+    out_ << fmt::format("# action_delay_s: {:.17g}\n", info.model().action_delay_s());
+    out_ << fmt::format("# action_noise_percent: {:.17g}\n", info.model().action_noise_percent());
+    out_ << "# model.kind: " << sim::to_string(model->model) << "\n";
     for (const auto& name : sim::parameter_names())
-      out_ << fmt::format("# model.{}: {:.17g}\n", name, sim::get_parameter(*info.model, name));
+      out_ << fmt::format("# model.{}: {:.17g}\n", name, sim::get_parameter(*model, name));
   }
   for (const auto& [k, v] : notes) out_ << "# " << k << ": " << v << "\n";
   out_ << kColumns << "\n";
   out_.flush();
 }
 
-void RecordingWriter::write(const env::RemoteObservation& o, int segment) {
+void RecordingWriter::write(const v1::Observation& o, int segment) {
   std::uint64_t gap = 0;
-  if (segment == last_segment_ && last_sequence_ && o.sequence > *last_sequence_ + 1)
-    gap = o.sequence - *last_sequence_ - 1;
-  const auto& f = o.flags;
+  if (segment == last_segment_ && last_sequence_ && o.sequence() > *last_sequence_ + 1)
+    gap = o.sequence() - *last_sequence_ - 1;
+  const auto& f = o.flags();
+  const auto& s = o.state();
   out_ << fmt::format("{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:d},{:d},{:d},{:d},{:d}\n",
-                      segment, o.sequence, o.timestamp_ns, gap, o.state.x, o.state.xdot,
-                      o.state.theta, o.state.thetadot, o.applied_voltage, f.limit_reached,
-                      f.watchdog_fired, f.fault_latched, f.clipped_command, f.resetting);
+                      segment, o.sequence(), o.timestamp_ns(), gap, s.x(), s.xdot(), s.theta(),
+                      s.thetadot(), o.applied_voltage(), f.limit_reached(), f.watchdog_fired(),
+                      f.fault_latched(), f.clipped_command(), f.resetting());
   out_.flush();
   if (!out_) throw RecordingError(fmt::format("{}: write failed", file_.string()));
-  last_sequence_ = o.sequence;
+  last_sequence_ = o.sequence();
   last_segment_ = segment;
   ++rows_;
 }

@@ -36,5 +36,6 @@ endpoint="$LLI_ENDPOINT"
 "$tmp/example/energy_agent" "$endpoint" 2 > "$tmp/run.out" || { cat "$tmp/run.out" >&2; lli_fail "the example failed"; }
 cat "$tmp/run.out"
 grep -q "lockstep 1" "$tmp/run.out" || lli_fail "the example did not see a lockstep daemon"
+grep -q "^pendulum-lli .* (protocol 1): twin backend, dt 0.05 s" "$tmp/run.out" || lli_fail "the example did not print the daemon's Info"
 [ "$(grep -c '^episode [01]: [0-9]* steps, normalised return' "$tmp/run.out")" -eq 2 ] || lli_fail "the example did not run 2 episodes"
 echo "sdk ok"

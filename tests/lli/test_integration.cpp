@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
+#include <vector>
 
 #include "daemon_process.hpp"
 #include "pendulum/env/lli_client.hpp"
@@ -82,11 +84,12 @@ TEST_CASE("lli: a second client is refused the lease and can observe", "[integra
   DaemonProcess daemon(kSim);
   env::LliClient a(daemon.control, 5000, "controller"), b(daemon.control, 5000, "observer");
   const auto info = a.hello();
-  CHECK(info.lockstep);
-  CHECK(info.backend == "twin");
-  CHECK(info.telemetry_endpoint == daemon.telemetry);
-  REQUIRE(info.model);
-  CHECK(info.model->U == 12.0);
+  CHECK(env::lockstep(info));
+  CHECK(env::backend_name(info) == "twin");
+  CHECK(info.telemetry_endpoint() == daemon.telemetry);
+  const auto model = env::model_of(info);
+  REQUIRE(model);
+  CHECK(model->U == 12.0);
   a.reset_from_rest();
   try {
     b.reset_from_rest();
@@ -96,21 +99,21 @@ TEST_CASE("lli: a second client is refused the lease and can observe", "[integra
     CHECK(std::string(e.what()).find("controller") != std::string::npos);
   }
   CHECK_THROWS_AS(b.step(2), env::LliError);
-  CHECK(b.hello().lease_held_by_other);
+  CHECK(b.hello().lease_held_by_other());
 
   env::LliObserver observer(daemon.telemetry);
   // PUB/SUB joins asynchronously: step until the observer hears something.
-  std::optional<env::RemoteObservation> seen;
-  env::RemoteObservation last;
+  const v1::Observation* seen = nullptr;
+  v1::Observation last;
   for (int i = 0; i < 200 && !seen; ++i) {
     last = a.step(2);
     seen = observer.next(20);
   }
   REQUIRE(seen);
-  CHECK(seen->flags.lease_held);
-  CHECK(b.observe().sequence == last.sequence);
+  CHECK(seen->flags().lease_held());
+  CHECK(b.observe().sequence() == last.sequence());
   a.release();
-  CHECK_FALSE(b.hello().lease_held_by_other);
+  CHECK_FALSE(b.hello().lease_held_by_other());
   b.reset_from_rest();
   CHECK(daemon.stop() == 0);
 }
@@ -168,7 +171,7 @@ TEST_CASE("lli: random bytes, truncated envelopes, wrong versions and extra fram
   CHECK(after.unsupported_version() == before.unsupported_version() + 1);
   CHECK(after.oversized() == before.oversized() + 1);
   fresh.reset_from_rest();
-  CHECK(fresh.step(2).applied_voltage == 12.0);
+  CHECK(fresh.step(2).applied_voltage() == 12.0);
   CHECK(daemon.running());
   CHECK(daemon.stop() == 0);
 }
@@ -182,34 +185,34 @@ TEST_CASE("lli: real time: one observation per dt, and the watchdog zeroes a com
   env::LliObserver observer(daemon.telemetry);
   env::LliClient client(daemon.control, 5000, "rt-client");
   const auto info = client.hello();
-  CHECK_FALSE(info.lockstep);
-  CHECK(info.watchdog_ticks == 3);
+  CHECK_FALSE(env::lockstep(info));
+  CHECK(info.watchdog_ticks() == 3);
   REQUIRE(observer.next(5000));  // subscribed
   client.reset_from_rest();
-  const auto applied = client.step(2);  // answered at the tick that applies it
-  CHECK(applied.applied_voltage == 12.0);
-  std::vector<env::RemoteObservation> seen;
-  while (seen.empty() || seen.back().sequence < applied.sequence + 8) {
-    auto o = observer.next(5000);
+  const v1::Observation applied = client.step(2);  // answered at the tick that applies it
+  CHECK(applied.applied_voltage() == 12.0);
+  std::vector<v1::Observation> seen;
+  while (seen.empty() || seen.back().sequence() < applied.sequence() + 8) {
+    const auto* o = observer.next(5000);
     REQUIRE(o);
-    if (o->sequence >= applied.sequence) seen.push_back(*o);
+    if (o->sequence() >= applied.sequence()) seen.push_back(*o);
   }
   for (const auto& o : seen) {
-    INFO("sequence " << o.sequence << " (command first applied at " << applied.sequence << ")");
-    if (o.sequence < applied.sequence + 3) {
-      CHECK(o.applied_voltage == 12.0);
-      CHECK_FALSE(o.flags.watchdog_fired);
+    INFO("sequence " << o.sequence() << " (command first applied at " << applied.sequence() << ")");
+    if (o.sequence() < applied.sequence() + 3) {
+      CHECK(o.applied_voltage() == 12.0);
+      CHECK_FALSE(o.flags().watchdog_fired());
     } else {
-      CHECK(o.applied_voltage == 0.0);
-      CHECK(o.flags.watchdog_fired);
+      CHECK(o.applied_voltage() == 0.0);
+      CHECK(o.flags().watchdog_fired());
     }
   }
   // The period, from the daemon's own timestamps (averaged: the machine may be busy).
   const auto& first = seen.front();
   const auto& last = seen.back();
-  const double period_s = double(last.timestamp_ns - first.timestamp_ns) * 1e-9 /
-                          double(last.sequence - first.sequence);
-  CHECK(period_s == Approx(info.dt).epsilon(0.2));
+  const double period_s = double(last.timestamp_ns() - first.timestamp_ns()) * 1e-9 /
+                          double(last.sequence() - first.sequence());
+  CHECK(period_s == Approx(info.dt()).epsilon(0.2));
 
   // A REQ client (empty delimiter frame) gets its real-time step answered at the tick too.
   client.release();
@@ -257,7 +260,7 @@ TEST_CASE("lli: a client killed mid-episode leaves the daemon running at 0 V, an
   bool driven = false;
   for (int i = 0; i < 200 && !driven; ++i) {
     const auto o = observer.next(1000);
-    driven = o && o->flags.lease_held && o->applied_voltage != 0.0;
+    driven = o && o->flags().lease_held() && o->applied_voltage() != 0.0;
   }
   REQUIRE(driven);
   ::kill(child, SIGKILL);
@@ -265,7 +268,7 @@ TEST_CASE("lli: a client killed mid-episode leaves the daemon running at 0 V, an
   bool released = false;
   for (int i = 0; i < 100 && !released; ++i) {  // 100 ticks = 5 s
     const auto o = observer.next(1000);
-    released = o && !o->flags.lease_held && o->applied_voltage == 0.0;
+    released = o && !o->flags().lease_held() && o->applied_voltage() == 0.0;
   }
   CHECK(released);
   CHECK(daemon.running());
@@ -288,4 +291,31 @@ TEST_CASE("lli: pendulum-lli refuses a bad config naming the key, and exits with
   CHECK(WEXITSTATUS(status) == 2);
   CHECK(out.find("lli-bad-config-") != std::string::npos);
   CHECK(out.find("'watchdog.tick'") != std::string::npos);
+}
+
+TEST_CASE("lli: the daemon's Info carries every parameter of its twin's model, read back by name",
+          "[integration]") {
+  // Each parameter 10 % off its default (dt stays: it is the control period), so that a parameter
+  // the daemon did not send, or the client did not read, shows as the default.
+  const sim::Parameters defaults{};
+  sim::Parameters expected = defaults;
+  std::vector<std::string> sets;
+  for (const auto& name : sim::parameter_names()) {
+    if (name == "dt") continue;
+    sim::set_parameter(expected, name, 0.9 * sim::get_parameter(defaults, name));
+    std::ostringstream value;
+    value.precision(17);
+    value << sim::get_parameter(expected, name);
+    sets.insert(sets.end(), {"--set", "twin.model." + name + "=" + value.str()});
+  }
+  DaemonProcess daemon(kSim, sets);
+  env::LliClient client(daemon.control);
+  const auto model = env::model_of(client.hello());
+  REQUIRE(model);
+  CHECK(model->model == expected.model);
+  for (const auto& name : sim::parameter_names()) {
+    INFO(name);
+    CHECK(sim::get_parameter(*model, name) == sim::get_parameter(expected, name));
+  }
+  CHECK(daemon.stop() == 0);
 }

@@ -75,16 +75,15 @@ TEST_CASE("reliability: CURVE: an allowed controller key drives the twin and obs
   DaemonProcess daemon(kSim, keys.daemon_args());
   env::LliClient alice(daemon.control, 3000, "alice", keys.of("alice"));
   const auto info = alice.hello();
-  CHECK(info.dt == Approx(0.05));
+  CHECK(info.dt() == Approx(0.05));
   env::LliObserver alice_view(daemon.telemetry, keys.of("alice"));
   env::LliObserver bob_view(daemon.telemetry, keys.of("bob"));
   alice.reset_from_rest();
-  std::optional<env::RemoteObservation> seen_a, seen_b;
+  bool seen_a = false, seen_b = false;
   for (int k = 0; k < 200 && !(seen_a && seen_b); ++k) {  // subscriptions take a moment
-    const auto o = alice.step(2);
-    CHECK(o.applied_voltage == 12.0);
-    if (!seen_a) seen_a = alice_view.next(5);
-    if (!seen_b) seen_b = bob_view.next(5);
+    CHECK(alice.step(2).applied_voltage() == 12.0);
+    if (!seen_a) seen_a = alice_view.next(5) != nullptr;
+    if (!seen_b) seen_b = bob_view.next(5) != nullptr;
   }
   CHECK(seen_a);
   CHECK(seen_b);
@@ -95,8 +94,8 @@ TEST_CASE("reliability: CURVE: an observe-only key reads but cannot take the lea
   Keys keys;
   DaemonProcess daemon(kSim, keys.daemon_args());
   env::LliClient bob(daemon.control, 3000, "bob", keys.of("bob"));
-  CHECK(bob.hello().dt == Approx(0.05));
-  CHECK(bob.observe().applied_voltage == 0.0);
+  CHECK(bob.hello().dt() == Approx(0.05));
+  CHECK(bob.observe().applied_voltage() == 0.0);
   try {
     bob.reset_from_rest();
     FAIL("an observe-only key took the lease");
@@ -108,7 +107,7 @@ TEST_CASE("reliability: CURVE: an observe-only key reads but cannot take the lea
   // The controller is not blocked by it.
   env::LliClient alice(daemon.control, 3000, "alice", keys.of("alice"));
   alice.reset_from_rest();
-  CHECK(alice.step(0).applied_voltage == -12.0);
+  CHECK(alice.step(0).applied_voltage() == -12.0);
   CHECK(daemon.stop() == 0);
 }
 
@@ -239,8 +238,7 @@ TEST_CASE("reliability: the C++ client reports a dead daemon as TIMEOUT, and aft
     CHECK(e.code_name() == "ERROR_CODE_NOT_LEASE_HOLDER");
   }
   // ... a reset starts a fresh one.
-  const auto o = c.reset_from_rest();
-  CHECK(o.sequence == 0);
-  CHECK(c.step(2).applied_voltage == 12.0);
+  CHECK(c.reset_from_rest().sequence() == 0);
+  CHECK(c.step(2).applied_voltage() == 12.0);
   CHECK(daemon->stop() == 0);
 }

@@ -11,6 +11,7 @@
 #include "pendulum/base/model_config.hpp"
 #include "pendulum/sysid/fit.hpp"
 #include "pendulum/sysid/recording.hpp"
+#include "pendulum/v1/lli.pb.h"
 
 using namespace pendulum;
 using namespace pendulum::sysid;
@@ -67,27 +68,35 @@ sim::Parameters perturbed() {
 TEST_CASE("sysid: a recording read back has every field, the twin's model and the gaps", "[sysid][recording]") {
   const auto dir = std::filesystem::temp_directory_path() / "pendulum-sysid-test-recording";
   std::filesystem::remove_all(dir);
-  env::RemoteInfo info;
-  info.backend = "twin";
-  info.lockstep = false;
-  info.dt = 0.05;
-  info.max_voltage = 12.0;
-  info.soft_limit = 0.27;
-  info.model = perturbed();
-  info.action_delay_s = 0.01;
+  v1::Info info;
+  info.set_backend(v1::BACKEND_KIND_TWIN);
+  info.set_mode(v1::MODE_REAL_TIME);
+  info.set_dt(0.05);
+  info.set_max_voltage(12.0);
+  info.set_soft_limit(0.27);
+  auto* model = info.mutable_model();
+  model->set_kind("full");
+  for (const auto& name : sim::parameter_names())  // ModelParameters' fields are the sim's names
+    model->GetReflection()->SetDouble(model, model->GetDescriptor()->FindFieldByName(name),
+                                      sim::get_parameter(perturbed(), name));
+  model->set_action_delay_s(0.01);
   {
     RecordingWriter w(dir / "r.csv", "cart_steps", info, {{"distance", "0.1"}});
-    env::RemoteObservation o;
-    o.sequence = 10;
-    o.timestamp_ns = 123456789012345ULL;
-    o.state = {0.1, -0.2, 3.0, 1.0 / 3.0};
-    o.applied_voltage = -7.25;
+    v1::Observation o;
+    o.set_sequence(10);
+    o.set_timestamp_ns(123456789012345ULL);
+    o.mutable_state()->set_x(0.1);
+    o.mutable_state()->set_xdot(-0.2);
+    o.mutable_state()->set_theta(3.0);
+    o.mutable_state()->set_thetadot(1.0 / 3.0);
+    o.set_applied_voltage(-7.25);
     w.write(o, 0);
-    o.sequence = 13;  // two periods missing
-    o.flags.watchdog_fired = o.flags.clipped_command = true;
+    o.set_sequence(13);  // two periods missing
+    o.mutable_flags()->set_watchdog_fired(true);
+    o.mutable_flags()->set_clipped_command(true);
     w.write(o, 0);
-    o.sequence = 13;  // a new segment repeats the period: not a gap
-    o.flags = {};
+    o.set_sequence(13);  // a new segment repeats the period: not a gap
+    o.clear_flags();
     w.write(o, 1);
   }
   const Recording r = read_recording(dir / "r.csv");

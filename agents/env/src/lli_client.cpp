@@ -16,18 +16,6 @@ namespace pendulum::env {
 namespace v1 = pendulum::v1;
 namespace {
 
-RemoteObservation convert(const v1::Observation& o) {
-  RemoteObservation r;
-  r.sequence = o.sequence();
-  r.timestamp_ns = o.timestamp_ns();
-  r.state = {o.state().x(), o.state().xdot(), o.state().theta(), o.state().thetadot()};
-  r.applied_voltage = o.applied_voltage();
-  const auto& f = o.flags();
-  r.flags = {f.limit_reached(), f.watchdog_fired(), f.fault_latched(), f.clipped_command(),
-             f.lease_held(), f.resetting()};
-  return r;
-}
-
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
   if (b == std::string::npos) return "";
@@ -98,6 +86,31 @@ int poll_through_signals(std::vector<zmq::pollitem_t>& items, std::chrono::milli
 }
 
 }  // namespace
+
+sim::State to_state(const v1::State& s) { return {s.x(), s.xdot(), s.theta(), s.thetadot()}; }
+
+std::optional<sim::Parameters> model_of(const v1::Info& info) {
+  if (!info.has_model()) return std::nullopt;
+  const v1::ModelParameters& m = info.model();
+  const auto* descriptor = m.GetDescriptor();
+  const auto* reflection = m.GetReflection();
+  sim::Parameters p;
+  p.model = sim::parse_model_kind(m.kind());
+  // ModelParameters names its fields as docs/model.md and sim::parameter_names() do.
+  for (const auto& name : sim::parameter_names()) {
+    const auto* field = descriptor->FindFieldByName(name);
+    if (!field || field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
+      throw std::logic_error("pendulum.v1.ModelParameters has no double field '" + name + "'");
+    sim::set_parameter(p, name, reflection->GetDouble(m, field));
+  }
+  return p;
+}
+
+std::string_view backend_name(const v1::Info& info) {
+  return info.backend() == v1::BACKEND_KIND_RIG ? "rig" : "twin";
+}
+
+bool lockstep(const v1::Info& info) { return info.mode() == v1::MODE_LOCKSTEP; }
 
 CurveKeys CurveKeys::from_files(const std::string& server_pub_file, const std::string& client_key_file) {
   CurveKeys k;
@@ -206,11 +219,11 @@ struct LliClient::Impl {
     return reply;
   }
 
-  RemoteObservation call_observation() {
+  const v1::Observation& call_observation() {
     const auto& r = call();
     if (!r.has_observation())
       throw std::runtime_error("pendulum-lli at " + endpoint + ": expected an Observation");
-    return convert(r.observation());
+    return r.observation();
   }
 };
 
@@ -239,61 +252,24 @@ void LliClient::reconnect() {
   impl_->open();
 }
 
-RemoteInfo LliClient::hello() {
+v1::Info LliClient::hello() {
   impl_->request.mutable_hello()->set_client_name(impl_->name);
   const auto& r = impl_->call();
   if (!r.has_info()) throw std::runtime_error("pendulum-lli at " + impl_->endpoint + ": expected Info");
-  const auto& i = r.info();
-  RemoteInfo info;
-  info.backend = i.backend() == v1::BACKEND_KIND_RIG ? "rig" : "twin";
-  info.lockstep = i.mode() == v1::MODE_LOCKSTEP;
-  info.protocol_version = i.protocol_version();
-  info.build_version = i.build_version();
-  info.dt = i.dt();
-  info.amplitude = i.amplitude();
-  info.max_voltage = i.max_voltage();
-  info.soft_limit = i.soft_limit();
-  info.track_limit = i.track_limit();
-  info.arbitrary_reset = i.arbitrary_reset();
-  info.watchdog_ticks = i.watchdog_ticks();
-  info.lease_timeout_ms = i.lease_timeout_ms();
-  info.telemetry_endpoint = i.telemetry_endpoint();
-  if (i.has_model()) {
-    const auto& m = i.model();
-    sim::Parameters p;
-    p.model = sim::parse_model_kind(m.kind());
-    p.dt = m.dt();
-    p.M_cart = m.m_cart();
-    p.m_pole = m.m_pole();
-    p.g = m.g();
-    p.omega = m.omega();
-    p.inv_tau = m.inv_tau();
-    p.kU_over_tau = m.ku_over_tau();
-    p.f_c = m.f_c();
-    p.f_d = m.f_d();
-    p.k_nu = m.k_nu();
-    p.U = m.u();
-    p.dry_sharpness = m.dry_sharpness();
-    info.model = p;
-    info.action_noise_percent = m.action_noise_percent();
-    info.action_delay_s = m.action_delay_s();
-  }
-  info.lease_held_by_you = i.lease_held_by_you();
-  info.lease_held_by_other = i.lease_held_by_other();
-  return info;
+  return r.info();
 }
 
-RemoteObservation LliClient::reset_from_rest(std::optional<std::uint64_t> noise_seed) {
+const v1::Observation& LliClient::reset_from_rest(std::optional<std::uint64_t> noise_seed) {
   auto* r = impl_->request.mutable_reset();
   r->Clear();
   r->mutable_from_rest();
   if (noise_seed) r->set_noise_seed(*noise_seed);
-  auto o = impl_->call_observation();
+  const auto& o = impl_->call_observation();
   impl_->holds_lease = true;
   return o;
 }
 
-RemoteObservation LliClient::reset_to(const sim::State& start, std::optional<std::uint64_t> noise_seed) {
+const v1::Observation& LliClient::reset_to(const sim::State& start, std::optional<std::uint64_t> noise_seed) {
   auto* r = impl_->request.mutable_reset();
   r->Clear();
   auto* s = r->mutable_state();
@@ -302,22 +278,22 @@ RemoteObservation LliClient::reset_to(const sim::State& start, std::optional<std
   s->set_theta(start.theta);
   s->set_thetadot(start.thetadot);
   if (noise_seed) r->set_noise_seed(*noise_seed);
-  auto o = impl_->call_observation();
+  const auto& o = impl_->call_observation();
   impl_->holds_lease = true;
   return o;
 }
 
-RemoteObservation LliClient::step(int action_index) {
+const v1::Observation& LliClient::step(int action_index) {
   impl_->request.mutable_step()->set_action_index(action_index);
   return impl_->call_observation();
 }
 
-RemoteObservation LliClient::step_voltage(double voltage) {
+const v1::Observation& LliClient::step_voltage(double voltage) {
   impl_->request.mutable_step()->set_voltage(voltage);
   return impl_->call_observation();
 }
 
-RemoteObservation LliClient::observe() {
+const v1::Observation& LliClient::observe() {
   impl_->request.mutable_observe();
   return impl_->call_observation();
 }
@@ -360,36 +336,39 @@ LliObserver::LliObserver(const std::string& endpoint, CurveKeys curve)
     : impl_(std::make_unique<Impl>(endpoint, curve)) {}
 LliObserver::~LliObserver() = default;
 
-std::optional<RemoteObservation> LliObserver::next(int timeout_ms) {
+const v1::Observation* LliObserver::next(int timeout_ms) {
   std::vector<zmq::pollitem_t> items{{impl_->link.socket.handle(), 0, ZMQ_POLLIN, 0},
                                      {impl_->link.monitor.handle(), 0, ZMQ_POLLIN, 0}};
-  if (poll_through_signals(items, std::chrono::milliseconds(timeout_ms)) <= 0) return std::nullopt;
+  if (poll_through_signals(items, std::chrono::milliseconds(timeout_ms)) <= 0) return nullptr;
   if (items[1].revents & ZMQ_POLLIN) impl_->link.check(impl_->endpoint, impl_->curve_on);
   zmq::message_t msg;
-  if (!impl_->link.socket.recv(msg, zmq::recv_flags::dontwait)) return std::nullopt;
+  if (!impl_->link.socket.recv(msg, zmq::recv_flags::dontwait)) return nullptr;
   if (!impl_->envelope.ParseFromArray(msg.data(), int(msg.size())) ||
       !impl_->envelope.has_observation())
-    return std::nullopt;
-  return convert(impl_->envelope.observation());
+    return nullptr;
+  return &impl_->envelope.observation();
 }
 
 // ---- plant ----
 
 RemotePlant::RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed,
                          std::string client_name)
-    : client_(endpoint, timeout_ms, std::move(client_name)), info_(client_.hello()),
-      pending_seed_(noise_seed) {}
+    : client_(endpoint, timeout_ms, std::move(client_name)),
+      info_(std::make_unique<const v1::Info>(client_.hello())), dt_(info_->dt()),
+      amplitude_(info_->amplitude()), pending_seed_(noise_seed) {}
+
+RemotePlant::~RemotePlant() = default;
 
 sim::State RemotePlant::reset(const sim::State& start) {
-  last_ = start == sim::State{} ? client_.reset_from_rest(pending_seed_)
-                                : client_.reset_to(start, pending_seed_);
+  const v1::Observation& o = start == sim::State{} ? client_.reset_from_rest(pending_seed_)
+                                                   : client_.reset_to(start, pending_seed_);
   pending_seed_.reset();
-  return last_.state;
+  return to_state(o.state());
 }
 
 sim::PlantStep RemotePlant::step(int action_index) {
-  last_ = client_.step(action_index);
-  return {last_.state, last_.applied_voltage};
+  const v1::Observation& o = client_.step(action_index);
+  return {to_state(o.state()), o.applied_voltage()};
 }
 
 }  // namespace pendulum::env

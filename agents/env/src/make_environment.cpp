@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "pendulum/env/lli_client.hpp"
+#include "pendulum/v1/lli.pb.h"
 
 namespace pendulum::env {
 
@@ -139,11 +140,12 @@ std::unique_ptr<Environment> make_environment(const EnvironmentSpec& spec) {
     // The daemon's own model and action noise apply; its twin is reseeded like the local one.
     auto plant = std::make_unique<RemotePlant>(spec.endpoint, spec.timeout_ms, spec.seed ^ kPlantSeedMix,
                                               spec.client_name);
-    const RemoteInfo info = plant->info();
-    const Capabilities caps{info.arbitrary_reset, info.lockstep, info.model.has_value(), false};
-    return std::make_unique<Environment>(spec, std::move(plant), caps, info.model,
-                                         fmt::format("daemon at {} ({} backend, {})", spec.endpoint, info.backend,
-                                                     info.lockstep ? "lockstep" : "real time"));
+    const v1::Info& info = plant->info();
+    std::optional<sim::Parameters> model = model_of(info);
+    const Capabilities caps{info.arbitrary_reset(), lockstep(info), model.has_value(), false};
+    std::string description = fmt::format("daemon at {} ({} backend, {})", spec.endpoint, backend_name(info),
+                                          lockstep(info) ? "lockstep" : "real time");
+    return std::make_unique<Environment>(spec, std::move(plant), caps, std::move(model), std::move(description));
   }
   throw std::invalid_argument("--env '" + spec.endpoint +
                               "': expected 'local', 'tcp://host:port' or 'ipc://path'");
@@ -157,6 +159,12 @@ std::string describe_plant(Environment& env) {
   out += fmt::format("model:\n  kind: {}\n", sim::to_string(p.model));
   for (const auto& name : sim::parameter_names()) out += fmt::format("  {}: {}\n", name, sim::get_parameter(p, name));
   return out;
+}
+
+std::string describe_randomization(const Randomization& randomize) {
+  if (!randomize.enabled()) return "";
+  return "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
+         randomize.describe() + "\"\n";
 }
 
 }  // namespace pendulum::env

@@ -20,6 +20,12 @@ class RecordingError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The flag columns of a row (pendulum.v1.StatusFlags as recorded; lease_held is not).
+struct RecordedFlags {
+  bool limit_reached = false, watchdog_fired = false, fault_latched = false;
+  bool clipped_command = false, resetting = false;
+};
+
 struct Sample {
   int segment = 0;              // counts resets: the plant restarts at each segment's first row
   std::uint64_t sequence = 0;   // the daemon's control period
@@ -27,7 +33,7 @@ struct Sample {
   std::uint64_t gap = 0;        // periods missing before this row (overruns, dropped telemetry)
   sim::State state{};
   double applied_voltage = 0.0; // as the daemon reported it (meaning depends on the mode)
-  env::RemoteFlags flags{};
+  RecordedFlags flags{};
 };
 
 struct Recording {
@@ -48,9 +54,9 @@ struct Recording {
 class RecordingWriter {
  public:
   RecordingWriter(const std::filesystem::path& file, const std::string& experiment,
-                  const env::RemoteInfo& info, const std::map<std::string, std::string>& notes = {});
+                  const v1::Info& info, const std::map<std::string, std::string>& notes = {});
   // `segment` is a new start (after a reset); gaps are found from the sequence.
-  void write(const env::RemoteObservation& o, int segment);
+  void write(const v1::Observation& o, int segment);
   std::size_t rows() const { return rows_; }
 
  private:

@@ -1,20 +1,27 @@
 #pragma once
 // The C++ client of pendulum-lli (protocol pendulum.v1 over ZeroMQ, see proto/README.md), and
 // RemotePlant: the daemon behind the sim::Plant interface, so that an agent switches between
-// `--env local` and `--env tcp://host:port` with no other change. ZeroMQ and protobuf stay out
-// of this header; stats() answers the protocol's own Stats message (include
-// "pendulum/v1/lli.pb.h", target pendulum::proto, to read it), so that no field list is copied.
+// `--env local` and `--env tcp://host:port` with no other change.
+//
+// The replies are the protocol's own messages (v1::Info, v1::Observation, v1::Stats of
+// proto/pendulum/v1/lli.proto; include "pendulum/v1/lli.pb.h", target pendulum::proto, to read
+// them), so that a new field of the protocol needs no edit here. ZeroMQ and protobuf stay out of
+// this header (forward declarations).
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "pendulum/sim/environment.hpp"
 
 namespace pendulum::v1 {
+class Info;
+class Observation;
+class State;
 class Stats;
-}
+}  // namespace pendulum::v1
 
 namespace pendulum::env {
 
@@ -31,32 +38,13 @@ class LliError : public std::runtime_error {
   std::string code_name_;
 };
 
-struct RemoteFlags {
-  bool limit_reached = false, watchdog_fired = false, fault_latched = false;
-  bool clipped_command = false, lease_held = false, resetting = false;
-};
-
-struct RemoteObservation {
-  std::uint64_t sequence = 0;
-  std::uint64_t timestamp_ns = 0;
-  sim::State state{};
-  double applied_voltage = 0.0;
-  RemoteFlags flags{};
-};
-
-struct RemoteInfo {
-  std::string backend;  // "twin" | "rig"
-  bool lockstep = true; // false: real time
-  std::uint32_t protocol_version = 0;
-  std::string build_version;
-  double dt = 0, amplitude = 0, max_voltage = 0, soft_limit = 0, track_limit = 0;
-  bool arbitrary_reset = false;
-  std::uint32_t watchdog_ticks = 0, lease_timeout_ms = 0;
-  std::string telemetry_endpoint;
-  std::optional<sim::Parameters> model;  // simulated backends
-  double action_noise_percent = 0, action_delay_s = 0;
-  bool lease_held_by_you = false, lease_held_by_other = false;
-};
+// What the messages mean to an agent, derived from them (no field list of their own):
+sim::State to_state(const v1::State& s);
+// Info.model as sim::Parameters, every docs/model.md parameter by its name; nothing when the
+// backend is not simulated (the rig).
+std::optional<sim::Parameters> model_of(const v1::Info& info);
+std::string_view backend_name(const v1::Info& info);  // "twin" | "rig"
+bool lockstep(const v1::Info& info);                   // false: real time
 
 // CURVE (encryption + authentication) towards a daemon with `security.curve: true`: the daemon's
 // public key and this client's key pair, Z85 (files from `pendulum-lli keygen NAME`: NAME.pub is
@@ -82,14 +70,16 @@ class LliClient {
   LliClient(const LliClient&) = delete;
   LliClient& operator=(const LliClient&) = delete;
 
-  RemoteInfo hello();
-  RemoteObservation reset_from_rest(std::optional<std::uint64_t> noise_seed = {});
-  RemoteObservation reset_to(const sim::State& start, std::optional<std::uint64_t> noise_seed = {});
-  RemoteObservation step(int action_index);  // 0 = -U, 1 = 0 V, 2 = +U
-  RemoteObservation step_voltage(double voltage);
-  RemoteObservation observe();
+  v1::Info hello();
+  // An Observation is the one in this client's reply buffer: valid until its next request (copy
+  // it to keep it), so that a step copies nothing.
+  const v1::Observation& reset_from_rest(std::optional<std::uint64_t> noise_seed = {});
+  const v1::Observation& reset_to(const sim::State& start, std::optional<std::uint64_t> noise_seed = {});
+  const v1::Observation& step(int action_index);  // 0 = -U, 1 = 0 V, 2 = +U
+  const v1::Observation& step_voltage(double voltage);
+  const v1::Observation& observe();
   void release();
-  v1::Stats stats();  // the daemon's counters (proto/pendulum/v1/lli.proto, message Stats)
+  v1::Stats stats();  // the daemon's counters
   // A new connection (after a TIMEOUT, e.g. the daemon restarted): drops anything queued on the
   // old one and forgets the lease, which a restarted daemon does not have. Call reset next.
   void reconnect();
@@ -109,8 +99,8 @@ class LliObserver {
   explicit LliObserver(const std::string& telemetry_endpoint,
                        CurveKeys curve = CurveKeys::from_environment());
   ~LliObserver();
-  // The next published observation, or nothing after `timeout_ms`.
-  std::optional<RemoteObservation> next(int timeout_ms);
+  // The next published observation, or nullptr after `timeout_ms`; valid until the next call.
+  const v1::Observation* next(int timeout_ms);
 
  private:
   struct Impl;
@@ -123,20 +113,21 @@ class RemotePlant final : public sim::Plant {
  public:
   RemotePlant(const std::string& endpoint, int timeout_ms, std::uint64_t noise_seed,
               std::string client_name = "pendulum-agent");
-  double dt() const override { return info_.dt; }
-  double amplitude() const override { return info_.amplitude; }
+  ~RemotePlant() override;
+  double dt() const override { return dt_; }
+  double amplitude() const override { return amplitude_; }
   // A start at rest and centred is sent as from_rest (the only reset the rig accepts).
   sim::State reset(const sim::State& start) override;
   sim::PlantStep step(int action_index) override;
-  const RemoteInfo& info() const { return info_; }
+  const v1::Info& info() const { return *info_; }  // the daemon's answer to our Hello
+  // The connection itself: client().observe() is the latest Observation with its flags.
   LliClient& client() { return client_; }
-  const RemoteObservation& last() const { return last_; }
 
  private:
   LliClient client_;
-  RemoteInfo info_;
+  std::unique_ptr<const v1::Info> info_;
+  double dt_, amplitude_;
   std::optional<std::uint64_t> pending_seed_;
-  RemoteObservation last_{};
 };
 
 }  // namespace pendulum::env

@@ -71,5 +71,8 @@ std::unique_ptr<Environment> make_environment(const EnvironmentSpec& spec);
 // The plant's parameters as YAML (model kind, dt, U, every sim parameter; or "unknown" and the
 // amplitude and dt the plant reports): the run folder's plant.yaml.
 std::string describe_plant(Environment& env);
+// What plant.yaml adds after describe_plant for a randomised run (training episodes on plants
+// drawn around the described one, model.randomize); nothing when `randomize` is off.
+std::string describe_randomization(const Randomization& randomize);
 
 }  // namespace pendulum::env
