@@ -1,6 +1,6 @@
 # base/: what both the daemon (lli/) and the agents (agents/) stand on, so that neither depends on
 # the other: strict YAML configuration reading, atomic file writes, the shared `model:` and
-# `task:` sections. Depends on sim/ and yaml-cpp.
+# `task:` sections, the clock of the daemon's loops. Depends on sim/ and yaml-cpp.
 # The build's version and commit (base/version.hpp), regenerated at every build, rewritten only
 # when it changes.
 set(pendulum_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
@@ -9,7 +9,7 @@ add_custom_target(pendulum_version
           -DOUT=${pendulum_version_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${pendulum_version_cpp}
   COMMENT "" VERBATIM)
-add_library(pendulum_base src/config.cpp src/files.cpp src/model_config.cpp ${pendulum_version_cpp})
+add_library(pendulum_base src/clock.cpp src/config.cpp src/files.cpp src/model_config.cpp ${pendulum_version_cpp})
 add_dependencies(pendulum_base pendulum_version)
 add_library(pendulum::base ALIAS pendulum_base)
 set_target_properties(pendulum_base PROPERTIES EXPORT_NAME base)

@@ -153,7 +153,7 @@ void bench_transport(zmq::context_t& ctx, const std::string& bind, int steps) {
     sconfig.telemetry_endpoint = bind.rfind("ipc://", 0) == 0 ? bind + "-telemetry"
                                                               : "tcp://127.0.0.1:*";
     sconfig.stats_interval_s = 0;
-    MonotonicClock clock;
+    base::MonotonicClock clock;
     Server server(sconfig, daemon, clock, ctx);
     std::atomic<bool> stop{false};
     std::thread t([&] { server.run(stop); });

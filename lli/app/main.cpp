@@ -76,7 +76,7 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
   Daemon daemon(settings.daemon, make_backend(settings));
   apply_realtime(settings.realtime);
   zmq::context_t context(1);
-  MonotonicClock clock;
+  pendulum::base::MonotonicClock clock;
   Server server(settings.server, daemon, clock, context);
   const BackendInfo& info = daemon.backend().info();
   spdlog::info("pendulum-lli {} (protocol pendulum.v1), config {}", pendulum::base::build_version(), config_file);

@@ -1,10 +1,5 @@
 # pendulum_lli_core: the daemon's logic (protocol handling, lease, watchdog, soft limit, lockstep
 # and real-time loops), the backend interface and the simulated twin backend.
-# pendulum_lli_clock: the one clock interface of the daemon and the rig (injectable time).
-add_library(pendulum_lli_clock src/clock.cpp)
-add_library(pendulum::lli_clock ALIAS pendulum_lli_clock)
-target_include_directories(pendulum_lli_clock PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-
 add_library(pendulum_lli_core
   src/twin.cpp
   src/daemon.cpp
@@ -15,5 +10,5 @@ add_library(pendulum_lli_core
 add_library(pendulum::lli_core ALIAS pendulum_lli_core)
 target_include_directories(pendulum_lli_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pendulum_lli_core
-  PUBLIC pendulum::lli_clock pendulum::base pendulum::sim pendulum::proto yaml-cpp cppzmq spdlog::spdlog
+  PUBLIC pendulum::base pendulum::sim pendulum::proto yaml-cpp cppzmq spdlog::spdlog
   PRIVATE fmt::fmt)

@@ -1,6 +1,6 @@
 # lli/hw: the Raspberry Pi rig backend of pendulum-lli and everything under it. Depends on sim/
-# (the simulated rig's physics) and lli/core (the Backend interface; the portable pieces only its
-# clock); never on agents/.
+# (the simulated rig's physics), base/ (the clock) and lli/core (the Backend interface, which the
+# portable pieces do not need); never on agents/.
 #
 # pendulum_lli_hw: portable pieces, always built (pin interfaces, quadrature decoder, Butterworth
 #   filter, sysfs PWM, motor duty map, simulated rig, homing, safe-stop hooks, legacy bridge).
@@ -17,7 +17,7 @@ add_library(pendulum_lli_hw
   src/legacy_bridge.cpp)
 add_library(pendulum::lli_hw ALIAS pendulum_lli_hw)
 target_include_directories(pendulum_lli_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pendulum_lli_hw PUBLIC pendulum::sim pendulum::lli_clock cppzmq Threads::Threads)
+target_link_libraries(pendulum_lli_hw PUBLIC pendulum::sim pendulum::base cppzmq Threads::Threads)
 
 if(GPIOD_FOUND)
   add_library(pendulum_lli_rig

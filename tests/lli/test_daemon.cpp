@@ -6,7 +6,8 @@
 #include <random>
 
 #include "fake_backend.hpp"
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
+#include "pendulum/lli/tick_scheduler.hpp"
 #include "pendulum/lli/daemon.hpp"
 #include "pendulum/lli/twin.hpp"
 
@@ -393,7 +394,7 @@ TEST_CASE("lli: shutdown leaves the motor at 0 V", "[daemon][safety]") {
 }
 
 TEST_CASE("lli: TickScheduler: absolute deadlines, missed ones skipped and counted", "[clock]") {
-  ManualClock clock(1'000);
+  base::ManualClock clock(1'000);
   TickScheduler s(kDt, clock.now_ns());
   CHECK(s.next_deadline() == 1'000 + kDt);
   clock.sleep_until(s.next_deadline());

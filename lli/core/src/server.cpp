@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "pendulum/lli/tick_scheduler.hpp"
+
 namespace pendulum::lli {
 
 // ---- settings ----
@@ -186,7 +188,7 @@ void bind_or_explain(zmq::socket_t& s, const std::string& endpoint, const char* 
 
 }  // namespace
 
-Server::Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context)
+Server::Server(const ServerConfig& config, Daemon& daemon, base::Clock& clock, zmq::context_t& context)
     : config_(config), daemon_(daemon), clock_(clock), zap_(context, zmq::socket_type::rep),
       control_(context, zmq::socket_type::router), monitor_(context, zmq::socket_type::pair) {
   const SecuritySettings& sec = config_.security;

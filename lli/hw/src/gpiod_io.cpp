@@ -8,7 +8,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
 
 namespace pendulum::lli::hw {
 namespace {
@@ -119,7 +119,7 @@ void GpiodEncoderSource::fill(int i) {
     if (n <= 0) return;  // EAGAIN: empty
     for (int k = 0; k < n; ++k) {
       EdgeEvent e;
-      e.t_ns = static_cast<std::int64_t>(buf[k].ts.tv_sec) * kNsPerS + buf[k].ts.tv_nsec;
+      e.t_ns = static_cast<std::int64_t>(buf[k].ts.tv_sec) * base::kNsPerS + buf[k].ts.tv_nsec;
       e.line = static_cast<std::uint8_t>(i);
       e.level = buf[k].event_type == GPIOD_LINE_EVENT_RISING_EDGE;
       if (!merger_.push(e)) ++dropped_;
@@ -130,7 +130,7 @@ void GpiodEncoderSource::fill(int i) {
 
 std::size_t GpiodEncoderSource::read_edges(std::span<EdgeEvent> out) {
   // Kernel time stamps are CLOCK_MONOTONIC since Linux 5.7 (Raspberry Pi OS bookworm: 6.x).
-  MonotonicClock clock;
+  base::MonotonicClock clock;
   const std::int64_t cut = clock.now_ns() - holdback_ns_;
   fill(0);
   fill(1);

@@ -177,7 +177,7 @@ Sample RigBackend::read(const Tick& tick) noexcept {
   if (hw_.simulated) {
     // The simulated rig's physics follows the daemon's ticks, period by period.
     hw_.simulated->sleep_until(hw_.simulated->now_ns() +
-                                  static_cast<std::int64_t>(tick.periods) * seconds_to_ns(config_.dt));
+                                  static_cast<std::int64_t>(tick.periods) * base::seconds_to_ns(config_.dt));
     t_ns = hw_.simulated->now_ns();
   } else {
     const std::int64_t late = entered - tick.now_ns;
@@ -186,7 +186,7 @@ Sample RigBackend::read(const Tick& tick) noexcept {
                               static_cast<double>(stats_.ticks + 1);
   }
   if (stats_.ticks > 0) {
-    const std::int64_t expected = static_cast<std::int64_t>(tick.periods) * seconds_to_ns(config_.dt);
+    const std::int64_t expected = static_cast<std::int64_t>(tick.periods) * base::seconds_to_ns(config_.dt);
     stats_.max_jitter_ns = std::max<std::int64_t>(stats_.max_jitter_ns, std::llabs(tick.now_ns - last_tick_ns_ - expected));
   }
   if (tick.periods > 1) stats_.overruns += tick.periods - 1;
@@ -259,7 +259,7 @@ void RigBackend::write(double voltage) noexcept {
 void RigBackend::check_motor_watchdog(std::int64_t now_ns) noexcept {
   if (config_.motor_timeout_s <= 0.0 || state_.load() != BackendState::active) return;
   const std::int64_t age = now_ns - last_write_ns_.load(std::memory_order_relaxed);
-  if (age <= seconds_to_ns(config_.motor_timeout_s)) return;
+  if (age <= base::seconds_to_ns(config_.motor_timeout_s)) return;
   if (!driving_.load(std::memory_order_relaxed)) return;  // nothing is driven: nothing to stop
   // The loop is stuck (or far too late): stop the motor from here, without touching its state.
   hw_.enable->force_low();
@@ -482,7 +482,7 @@ void RigBackend::start_threads() {
   }
   if (hw_.simulated || config_.motor_timeout_s <= 0.0 || watchdog_running_.exchange(true)) return;
   watchdog_ = std::thread([this] {
-    MonotonicClock clock;
+    base::MonotonicClock clock;
     std::int64_t next = clock.now_ns();
     while (watchdog_running_.load()) {
       next += 10'000'000;

@@ -38,7 +38,7 @@ RigHardware open_gpio_hardware(const RigConfig& c) {
   hw.owned.push_back(pend);
   hw.cart_encoder = cart.get();
   hw.pendulum_encoder = pend.get();
-  auto clock = std::make_shared<MonotonicClock>();
+  auto clock = std::make_shared<base::MonotonicClock>();
   hw.owned.push_back(clock);
   hw.clock = clock.get();
   hw.threaded_encoders = true;

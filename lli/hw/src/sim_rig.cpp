@@ -42,7 +42,7 @@ SimRig::SimRig(const SimRigConfig& c, std::int64_t start_ns)
       simulator_(with_dt(c.model, c.substep_s), sim::IntegratorTolerance{1e-9, 1e-9}),
       now_ns_(start_ns),
       physics_ns_(start_ns),
-      substep_ns_(seconds_to_ns(c.substep_s)),
+      substep_ns_(base::seconds_to_ns(c.substep_s)),
       state_(c.start),
       theta_unwrapped_(c.start.theta),
       x_origin_(c.start.x),

@@ -13,7 +13,7 @@
 #include <unordered_set>
 #include <vector>
 
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
 #include "pendulum/lli/config.hpp"
 #include "pendulum/lli/daemon.hpp"
 #include "pendulum/lli/security.hpp"
@@ -94,7 +94,7 @@ class Server {
  public:
   // Binds both sockets (throws std::runtime_error naming the endpoint if one cannot be bound,
   // or if plain TCP would listen off loopback without security.allow_insecure_network).
-  Server(const ServerConfig& config, Daemon& daemon, Clock& clock, zmq::context_t& context);
+  Server(const ServerConfig& config, Daemon& daemon, base::Clock& clock, zmq::context_t& context);
   ~Server();
   const std::string& control_endpoint() const { return control_endpoint_; }
   const std::string& telemetry_endpoint() const { return telemetry_endpoint_; }
@@ -117,7 +117,7 @@ class Server {
 
   ServerConfig config_;
   Daemon& daemon_;
-  Clock& clock_;
+  base::Clock& clock_;
   zmq::socket_t zap_, control_, monitor_;  // zap_ first: bound before the others
   std::unique_ptr<TelemetryPublisher> telemetry_;
   std::uint64_t zap_refused_ = 0, zap_accepted_ = 0, stale_requests_ = 0;

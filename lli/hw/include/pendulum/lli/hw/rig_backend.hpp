@@ -23,7 +23,7 @@
 #include "pendulum/lli/backend.hpp"
 #include "pendulum/lli/config.hpp"
 #include "pendulum/lli/hw/butterworth.hpp"
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
 #include "pendulum/lli/hw/homing.hpp"
 #include "pendulum/lli/hw/io.hpp"
 #include "pendulum/lli/hw/legacy_bridge.hpp"
@@ -98,7 +98,7 @@ struct RigHardware {
   DigitalIn* right_switch = nullptr;
   EdgeSource* cart_encoder = nullptr;
   EdgeSource* pendulum_encoder = nullptr;
-  Clock* clock = nullptr;        // homing loop and the motor watchdog
+  base::Clock* clock = nullptr;  // homing loop and the motor watchdog
   SimRig* simulated = nullptr;   // set for the simulated rig: read() advances it to the tick time
   bool threaded_encoders = false;
   std::vector<std::shared_ptr<void>> owned;  // released last-opened first (lines before chip)
@@ -214,7 +214,7 @@ class RigBackend final : public Backend {
   // Time: simulated rig follows the daemon's ticks from this origin.
   bool tick_origin_valid_ = false;
   std::int64_t tick_origin_ns_ = 0, sim_origin_ns_ = 0, last_tick_ns_ = 0;
-  MonotonicClock wall_;
+  base::MonotonicClock wall_;
 
   double applied_ = 0.0;
   std::atomic<std::int64_t> last_write_ns_{0};

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
 #include "pendulum/lli/hw/io.hpp"
 #include "pendulum/lli/hw/motor.hpp"
 #include "pendulum/sim/model.hpp"
@@ -40,7 +40,7 @@ struct SimRigConfig {
 };
 void validate(const SimRigConfig& c);
 
-class SimRig final : public Clock {
+class SimRig final : public base::Clock {
  public:
   explicit SimRig(const SimRigConfig& c, std::int64_t start_ns = 0);
   SimRig(const SimRig&) = delete;
@@ -128,7 +128,7 @@ class SimRig final : public Clock {
   Pwm pwm_;
   Switch left_{*this, -1.0}, right_{*this, +1.0};
   Encoder cart_, pendulum_;
-  MonotonicClock wall_;
+  base::MonotonicClock wall_;
 };
 
 }  // namespace pendulum::lli::hw

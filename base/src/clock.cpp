@@ -1,10 +1,10 @@
-#include "pendulum/lli/clock.hpp"
+#include "pendulum/base/clock.hpp"
 
 #include <time.h>
 
 #include <cerrno>
 
-namespace pendulum::lli {
+namespace pendulum::base {
 
 std::int64_t MonotonicClock::now_ns() {
   timespec ts{};
@@ -21,4 +21,4 @@ bool MonotonicClock::sleep_until(std::int64_t deadline_ns) {
   return rc == 0;
 }
 
-}  // namespace pendulum::lli
+}  // namespace pendulum::base
