@@ -24,10 +24,9 @@ from collections import defaultdict, deque
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-sys.path.insert(0, os.path.join(ROOT, "proto", "python"))  # the client package, not installed
-import pendulum_lli as lli  # noqa: E402
-from paper_labels import paper_label  # noqa: E402
-from studies.results import PaperData, moving_average  # noqa: E402
+from paper_labels import paper_label
+from pendulum_client import lli
+from studies.results import PaperData, moving_average
 
 STATIC = os.path.join(ROOT, "scripts", "dashboard")
 PUSH_HZ = 25          # telemetry pushes per second to each page

@@ -32,9 +32,6 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-
 
 def import_protocol(python_dir: str | None):
     for d in [python_dir, os.environ.get("PENDULUM_PYTHON_DIR")]:
@@ -46,9 +43,9 @@ def import_protocol(python_dir: str | None):
         return lli_pb2
     except ImportError:
         pass
-    sys.path.insert(0, str(ROOT / "proto" / "python"))
     try:
-        from pendulum_lli._proto import lli_pb2
+        from pendulum_client import lli
+        lli_pb2 = lli.lli_pb2
     except ImportError as e:
         sys.exit(f"live_viewer: cannot import pendulum.v1.lli_pb2 ({e}); build the project "
                  f"(cmake writes <build>/python) and pass --python-dir <build>/python")

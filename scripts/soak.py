@@ -13,19 +13,10 @@ import sys
 import tempfile
 import time
 
-here = os.path.dirname(os.path.abspath(__file__))
-root = os.path.dirname(here)
-sys.path.insert(0, os.path.join(root, "tests", "reliability"))
-import harness as h  # noqa: E402
-import pendulum_lli as lli  # noqa: E402
+import lli_process as lp
+import pendulum_lli as lli
 
-
-def rss_kb(pid):
-    with open(f"/proc/{pid}/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return 0
+root = lp.ROOT
 
 
 def observer_main(endpoint, out_file):
@@ -56,12 +47,15 @@ def main():
     ap.add_argument("--agent", choices=["qlearn", "steady"], default="qlearn")
     ap.add_argument("--out", default=None, help="write the figures here as JSON")
     ap.add_argument("--observer", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--steady", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.observer:
         return observer_main(*a.observer)
+    if a.steady:
+        return lp.steady(a.steady)
 
     work = tempfile.mkdtemp(prefix="pendulum-soak-")
-    d = h.Daemon(h.SIM_RT, ["log.stats_interval_s=60"], workdir=work)
+    d = lp.Daemon(lp.SIM_RT, ["log.stats_interval_s=60"], workdir=work)
     print(f"soak: pendulum-lli pid {d.proc.pid}, control {d.control}, {a.minutes} min, work dir {work}", flush=True)
     observers = []
     for i in range(2):
@@ -75,10 +69,10 @@ def main():
              "--env", d.control, "--set", "qlearning.log_every_episodes=1", "eval.every_steps=100000000",
              "eval.per_decade=0"], stdout=open(os.path.join(work, "agent.log"), "w"), stderr=subprocess.STDOUT)
     else:
-        agent = h.run_agent(d.control, "steady")
-        h.Lines(agent)  # drain its output
+        agent = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--steady", d.control],
+                                 stdout=open(os.path.join(work, "agent.log"), "w"), stderr=subprocess.STDOUT)
     time.sleep(30)  # warm-up: allocations of the first episodes are not growth
-    rss = [(time.monotonic(), rss_kb(d.proc.pid))]
+    rss = [(time.monotonic(), lp.rss_kb(d.proc.pid))]
     with lli.Client(d.control, name="soak-monitor") as c:
         st0 = c.stats()
         end = time.monotonic() + a.minutes * 60
@@ -87,7 +81,7 @@ def main():
             if not d.running() or agent.poll() is not None:
                 print("soak: FAILED: a process died", d.proc.poll(), agent.poll(), flush=True)
                 return 1
-            rss.append((time.monotonic(), rss_kb(d.proc.pid)))
+            rss.append((time.monotonic(), lp.rss_kb(d.proc.pid)))
         st = c.stats()
     agent.send_signal(signal.SIGINT)
     try:

@@ -12,6 +12,6 @@ shift || true
 for b in pendulum-lli pendulum-qlearn; do
   [ -x "$build/bin/$b" ] || { echo "soak.sh: $build/bin/$b missing (build first: scripts/bootstrap.sh)" >&2; exit 2; }
 done
-export PYTHONPATH="$build/python:$root/proto/python:$root/tests/reliability"
+export PYTHONPATH="$build/python:$root/proto/python"
 export PENDULUM_LLI_BIN="$build/bin/pendulum-lli" PENDULUM_SOURCE_ROOT="$root"
 exec /usr/bin/python3 "$root/scripts/soak.py" --minutes "$minutes" --bin-dir "$build/bin" "$@"

@@ -11,7 +11,7 @@ catch_discover_tests(test_reliability_curve
                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES TIMEOUT 60)
 
 set(PENDULUM_RELIABILITY_ENV
-  "PYTHONPATH=${PENDULUM_PYTHON_PROTO_DIR}:${PENDULUM_SOURCE_ROOT}/proto/python:${CMAKE_CURRENT_SOURCE_DIR}"
+  "PYTHONPATH=${PENDULUM_PYTHON_PROTO_DIR}:${PENDULUM_SOURCE_ROOT}/proto/python:${PENDULUM_SOURCE_ROOT}/scripts:${CMAKE_CURRENT_SOURCE_DIR}"
   "PENDULUM_SOURCE_ROOT=${PENDULUM_SOURCE_ROOT}"
   "PENDULUM_LLI_BIN=$<TARGET_FILE:pendulum-lli>")
 # fast-client (10 commands per period, latest wins) is not registered: its premise that each

@@ -1,25 +1,19 @@
-"""Shared pieces of the fault-injection tests: the real pendulum-lli on free loopback ports, a
-telemetry recorder, and the safety rules checked on recorded telemetry.
+"""Shared pieces of the fault-injection tests: the real pendulum-lli on free loopback ports
+(scripts/lli_process.py, also used by scripts/soak.py), a telemetry recorder, and the safety rules
+checked on recorded telemetry.
 
 Every bound is stated in control periods (telemetry sequence numbers), never in wall time, so a
 loaded machine makes a test slower but not flaky; each test also has a wall-clock deadline so a
 hang fails instead of blocking CI.
 """
 import os
-import signal
-import socket
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 
 import pendulum_lli as lli
-
-ROOT = os.environ.get("PENDULUM_SOURCE_ROOT", os.path.join(os.path.dirname(__file__), "..", ".."))
-LLI_BIN = os.environ.get("PENDULUM_LLI_BIN", "pendulum-lli")
-SIM = os.path.join(ROOT, "config", "lli-sim.yaml")
-SIM_RT = os.path.join(ROOT, "config", "lli-sim-rt.yaml")
+from lli_process import ROOT, SIM, SIM_RT, Daemon, free_port, rss_kb, steady  # noqa: F401 (for the tests)
 
 
 class Failure(AssertionError):
@@ -30,60 +24,6 @@ def check(condition, message):
     if not condition:
         raise Failure(message)
     print(f"  ok: {message}")
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Daemon:
-    """pendulum-lli as a child process; endpoints from its ready file."""
-
-    def __init__(self, config, sets=(), control=None, telemetry=None, workdir=None):
-        self.workdir = workdir or tempfile.mkdtemp(prefix="pendulum-reliability-")
-        self.ready = os.path.join(self.workdir, f"ready-{time.monotonic_ns()}")
-        self.log_path = os.path.join(self.workdir, f"lli-{time.monotonic_ns()}.log")
-        args = [LLI_BIN, "--config", config, "--ready-file", self.ready,
-                "--control", control or "tcp://127.0.0.1:*",
-                "--telemetry", telemetry or "tcp://127.0.0.1:*"]
-        for s in sets:
-            args += ["--set", s]
-        self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 20
-        while not os.path.exists(self.ready):
-            if self.proc.poll() is not None:
-                raise Failure(f"pendulum-lli exited during start-up ({self.proc.returncode}): {self.log()}")
-            if time.monotonic() > deadline:
-                raise Failure("pendulum-lli did not become ready within 20 s")
-            time.sleep(0.01)
-        fields = dict(line.split("=", 1) for line in open(self.ready).read().split())
-        self.control, self.telemetry = fields["control_endpoint"], fields["telemetry_endpoint"]
-
-    def log(self):
-        self._log.flush()
-        return open(self.log_path).read()
-
-    def running(self):
-        return self.proc.poll() is None
-
-    def kill(self):
-        self.proc.kill()
-        self.proc.wait()
-
-    def stop(self):
-        """SIGTERM; the exit code (the daemon writes 0 V and deactivates on the way out)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-                return -1
-        return self.proc.returncode
 
 
 class Recorder(threading.Thread):
@@ -182,27 +122,14 @@ class Lines(threading.Thread):
 
 def agent_main(argv):
     """Agents run as separate processes so that they can be killed and frozen.
-      steady ENDPOINT         reset, then one step per tick with voltages that never repeat
-                              consecutively; prints each reply's sequence, latency (us) and
-                              send time (CLOCK_MONOTONIC ns)
+      steady ENDPOINT         lli_process.steady: reset, then one step per tick with voltages
+                              that never repeat consecutively; prints each reply's sequence,
+                              latency (us) and send time (CLOCK_MONOTONIC ns)
       flood ENDPOINT SECONDS  as many Observe/Stats/garbage requests as it can, 64 in flight
     """
     mode, endpoint = argv[0], argv[1]
     if mode == "steady":
-        c = lli.Client(endpoint, timeout_ms=10000, name="steady-agent")
-        c.hello()
-        c.reset()
-        k = 0
-        try:
-            while True:
-                v = (3.0 + (k % 4)) * (1 if k % 2 == 0 else -1)
-                t0 = time.monotonic_ns()
-                o = c.step(voltage=v)
-                print(o.sequence, (time.monotonic_ns() - t0) // 1000, t0, flush=True)
-                k += 1
-        except lli.LliError as e:
-            print("ERROR", e.code_name, flush=True)
-            return 3
+        return steady(endpoint)
     if mode == "flood":
         import zmq
         from pendulum.v1 import lli_pb2

@@ -28,7 +28,6 @@ Single checks:
         /usr/bin/python3 tests/reliability/hostile.py all
 """
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -43,14 +42,6 @@ ATTACK_S = 4.0
 RSS_BOUND_KB = 16 * 1024  # growth during any one attack
 
 
-def rss_kb(pid):
-    with open(f"/proc/{pid}/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return 0
-
-
 class RssSampler(threading.Thread):
     def __init__(self, pid):
         super().__init__(daemon=True)
@@ -60,7 +51,7 @@ class RssSampler(threading.Thread):
     def run(self):
         while not self._halt.is_set():
             try:
-                self.peak = max(self.peak, rss_kb(self.pid))
+                self.peak = max(self.peak, h.rss_kb(self.pid))
             except OSError:
                 return
             time.sleep(0.02)
@@ -235,15 +226,10 @@ def start_attack(name, d, seconds=ATTACK_S):
 
 
 def sigterm_seconds(d):
+    """How long the daemon took to exit on SIGTERM, and its exit code (10 s, -9: killed)."""
     t0 = time.monotonic()
-    d.proc.send_signal(signal.SIGTERM)
-    try:
-        d.proc.wait(10)
-    except subprocess.TimeoutExpired:
-        d.proc.kill()
-        d.proc.wait()
-        return 10.0, -9
-    return time.monotonic() - t0, d.proc.returncode
+    code = d.stop()
+    return (10.0, -9) if code == -1 else (time.monotonic() - t0, code)
 
 
 RESULTS = []
@@ -259,7 +245,7 @@ def real_time_attack(name):
     lines.wait_count(41, 30)
     with lli.Client(d.control, name="hostile-probe") as c:
         st0 = c.stats()
-    rss0 = rss_kb(d.proc.pid)
+    rss0 = h.rss_kb(d.proc.pid)
     sampler = RssSampler(d.proc.pid)
     n_base = len(lines.lines)
     attacker, attack_lines = start_attack(name, d)
@@ -308,7 +294,7 @@ def lockstep_attack(name):
     d = h.Daemon(h.SIM, ["log.stats_interval_s=0"])
     c = lli.Client(d.control, timeout_ms=5000, name="lockstep-agent")
     c.reset()
-    rss0 = rss_kb(d.proc.pid)
+    rss0 = h.rss_kb(d.proc.pid)
     sampler = RssSampler(d.proc.pid)
     attacker, attack_lines = start_attack(name, d)
     worst, steps = 0.0, 0
