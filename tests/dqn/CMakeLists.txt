@@ -50,12 +50,8 @@ add_test(NAME "dqn: threads follow the CPU affinity mask (taskset)"
 set_tests_properties("dqn: threads follow the CPU affinity mask (taskset)" PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "^SKIP:")
 
 # A short training through the daemon (pendulum-lli serving its simulated twin in lockstep).
-if(TARGET pendulum-lli)
-  add_test(NAME "dqn: short train through the daemon equals the local twin"
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemon_test.sh $<TARGET_FILE:pendulum-dqn>
-                   $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-daemon)
-  set_tests_properties("dqn: short train through the daemon equals the local twin" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
-endif()
+pendulum_agent_daemon_test("dqn: short train through the daemon equals the local twin" daemon_test.sh pendulum-dqn
+                           tmp-daemon)
 
 # Ctrl-C at many moments of a training through the daemon (lockstep twin), then --resume: exactly
 # the uninterrupted run, exit 130 each time.
@@ -70,15 +66,9 @@ if(TARGET pendulum-lli)
 endif()
 
 # The robustness report on a tiny budget: the grid command, a grid file, refusals, the plot script.
-add_test(NAME "dqn: robustness grid and report on a tiny budget"
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pendulum-dqn> ${PENDULUM_SOURCE_ROOT}
-          ${CMAKE_CURRENT_BINARY_DIR}/tmp-robustness)
-set_tests_properties("dqn: robustness grid and report on a tiny budget" PROPERTIES TIMEOUT 180)
+pendulum_agent_script_test("dqn: robustness grid and report on a tiny budget" robustness_test.sh pendulum-dqn
+                           tmp-robustness 180)
 
 # env.action_delay_s on the in-process twin = twin.action_delay_s on the daemon's, step for step.
-if(TARGET pendulum-lli)
-  add_test(NAME "dqn: the local twin's action delay equals the daemon twin's"
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/delay_daemon_test.sh $<TARGET_FILE:pendulum-dqn>
-                   $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-delay)
-  set_tests_properties("dqn: the local twin's action delay equals the daemon twin's" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
-endif()
+pendulum_agent_daemon_test("dqn: the local twin's action delay equals the daemon twin's" delay_daemon_test.sh
+                           pendulum-dqn tmp-delay)

@@ -54,6 +54,39 @@ std::vector<std::string> learning_rows(const fs::path& p) {
   return rows;
 }
 
+// Trains tiny(overrides) whole into `whole_dir`, and into `split_dir` stopped after 1300 steps and
+// resumed from its checkpoint.
+void train_whole_and_split(const std::vector<std::string>& overrides, const fs::path& whole_dir,
+                           const fs::path& split_dir) {
+  dqn::TrainOptions whole;
+  whole.config = tiny(overrides);
+  whole.run_dir = whole_dir;
+  REQUIRE(dqn::train(whole).complete);
+
+  dqn::TrainOptions first = whole;
+  first.run_dir = split_dir;
+  first.stop_after_steps = 1300;
+  REQUIRE_FALSE(dqn::train(first).complete);
+  CHECK_FALSE(fs::exists(split_dir / "summary.json"));
+  dqn::TrainOptions rest;
+  rest.config = tiny(overrides);
+  rest.run_dir = split_dir;
+  rest.resume = true;
+  REQUIRE(dqn::train(rest).complete);
+}
+
+// The two run folders trained the same: networks, optimiser, replay, learning and inference curves.
+void check_same_training(const fs::path& a, const fs::path& b) {
+  INFO(a.string() << " vs " << b.string());
+  const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb");
+  CHECK(ca.network().SerializeAsString() == cb.network().SerializeAsString());
+  CHECK(ca.target_network().SerializeAsString() == cb.target_network().SerializeAsString());
+  CHECK(ca.optimizer().SerializeAsString() == cb.optimizer().SerializeAsString());
+  CHECK(ca.replay().SerializeAsString() == cb.replay().SerializeAsString());
+  CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
+  CHECK(learning_rows(a / "learning.csv") == learning_rows(b / "learning.csv"));
+}
+
 }  // namespace
 
 TEST_CASE("dqn: the replay buffer wraps around and keeps the newest transitions") {
@@ -213,29 +246,8 @@ TEST_CASE("dqn: a run interrupted and resumed equals the uninterrupted run") {
     INFO("threads " << threads);
     const std::vector<std::string> o{std::string("dqn.threads=") + threads};
     const fs::path a = fresh_dir(std::string("whole") + threads), b = fresh_dir(std::string("split") + threads);
-    dqn::TrainOptions whole;
-    whole.config = tiny(o);
-    whole.run_dir = a;
-    REQUIRE(dqn::train(whole).complete);
-
-    dqn::TrainOptions first = whole;
-    first.run_dir = b;
-    first.stop_after_steps = 1300;
-    const auto partial = dqn::train(first);
-    REQUIRE_FALSE(partial.complete);
-    CHECK_FALSE(fs::exists(b / "summary.json"));
-    dqn::TrainOptions rest;
-    rest.config = tiny(o);
-    rest.run_dir = b;
-    rest.resume = true;
-    REQUIRE(dqn::train(rest).complete);
-
-    const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb");
-    CHECK(ca.network().SerializeAsString() == cb.network().SerializeAsString());
-    CHECK(ca.target_network().SerializeAsString() == cb.target_network().SerializeAsString());
-    CHECK(ca.optimizer().SerializeAsString() == cb.optimizer().SerializeAsString());
-    CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
-    CHECK(learning_rows(a / "learning.csv") == learning_rows(b / "learning.csv"));
+    train_whole_and_split(o, a, b);
+    check_same_training(a, b);
     CHECK(read_text(a / "config.yaml") == read_text(b / "config.yaml"));
     fs::remove_all(a);
     fs::remove_all(b);
@@ -312,38 +324,19 @@ TEST_CASE("dqn: a randomised run is reproducible, resumes exactly and records it
                                    "model.randomize.measurement_noise_sigma_theta=[0, 0.0175]"};
   const fs::path a = fresh_dir("rand-whole"), b = fresh_dir("rand-split"), c = fresh_dir("rand-again"),
                  n = fresh_dir("rand-none");
-  dqn::TrainOptions whole;
-  whole.config = tiny(o);
-  whole.run_dir = a;
-  REQUIRE(dqn::train(whole).complete);
-  dqn::TrainOptions again = whole;
+  train_whole_and_split(o, a, b);
+  dqn::TrainOptions again;
+  again.config = tiny(o);
   again.run_dir = c;
   REQUIRE(dqn::train(again).complete);
-
-  dqn::TrainOptions first = whole;
-  first.run_dir = b;
-  first.stop_after_steps = 1300;
-  REQUIRE_FALSE(dqn::train(first).complete);
-  dqn::TrainOptions rest;
-  rest.config = tiny(o);
-  rest.run_dir = b;
-  rest.resume = true;
-  REQUIRE(dqn::train(rest).complete);
-
   dqn::TrainOptions plain;
   plain.config = tiny();
   plain.run_dir = n;
   REQUIRE(dqn::train(plain).complete);
+  check_same_training(a, b);
+  check_same_training(a, c);
 
-  const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb"),
-             cc = dqn::read_checkpoint(c / "last.pb"), cn = dqn::read_checkpoint(n / "last.pb");
-  for (const auto* other : {&cb, &cc}) {
-    CHECK(ca.network().SerializeAsString() == other->network().SerializeAsString());
-    CHECK(ca.optimizer().SerializeAsString() == other->optimizer().SerializeAsString());
-    CHECK(ca.replay().SerializeAsString() == other->replay().SerializeAsString());
-  }
-  CHECK(learning_rows(a / "learning.csv") == learning_rows(b / "learning.csv"));
-  CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
+  const auto ca = dqn::read_checkpoint(a / "last.pb"), cn = dqn::read_checkpoint(n / "last.pb");
   // The drawn plants make a difference: the replay holds other transitions than the nominal run's.
   CHECK(ca.replay().SerializeAsString() != cn.replay().SerializeAsString());
   CHECK(learning_rows(a / "learning.csv") != learning_rows(n / "learning.csv"));

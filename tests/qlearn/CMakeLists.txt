@@ -13,12 +13,7 @@ add_test(NAME "qlearn: cli help and refusals"
                  ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-cli)
 
 # A short training through the daemon (pendulum-lli serving its simulated twin).
-if(TARGET pendulum-lli)
-  add_test(NAME "qlearn: short train through the daemon"
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/daemon_test.sh $<TARGET_FILE:pendulum-qlearn>
-                   $<TARGET_FILE:pendulum-lli> ${PENDULUM_SOURCE_ROOT} ${CMAKE_CURRENT_BINARY_DIR}/tmp-daemon)
-  set_tests_properties("qlearn: short train through the daemon" PROPERTIES TIMEOUT 120 RUN_SERIAL ON)
-endif()
+pendulum_agent_daemon_test("qlearn: short train through the daemon" daemon_test.sh pendulum-qlearn tmp-daemon)
 
 # The plot script on a tiny run folder (needs Debian's matplotlib).
 if(EXISTS /usr/bin/python3)
@@ -28,7 +23,5 @@ if(EXISTS /usr/bin/python3)
 endif()
 
 # The robustness report of a Q-table on a tiny budget: the grid, a grid file, refusals.
-add_test(NAME "qlearn: robustness grid and report on a tiny budget"
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pendulum-qlearn> ${PENDULUM_SOURCE_ROOT}
-          ${CMAKE_CURRENT_BINARY_DIR}/tmp-robustness)
-set_tests_properties("qlearn: robustness grid and report on a tiny budget" PROPERTIES TIMEOUT 180)
+pendulum_agent_script_test("qlearn: robustness grid and report on a tiny budget" robustness_test.sh pendulum-qlearn
+                           tmp-robustness 180)

@@ -68,11 +68,8 @@ TrainResult train(const TrainOptions& opt) {
 
   EnvironmentSource envs(rc.env);
   const double amplitude = envs.evaluation().plant().amplitude();  // the plant's U, not the config's
-  std::string plant = env::describe_plant(envs.evaluation());
-  if (rc.env.randomize.enabled())
-    plant += "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
-             rc.env.randomize.describe() + "\"\n";
-  base::write_file_atomically(folder->file("plant.yaml"), plant);
+  base::write_file_atomically(folder->file("plant.yaml"), env::describe_plant(envs.evaluation()) +
+                                                             env::describe_randomization(rc.env.randomize));
   log.start(wall(), {"pendulum-dqn train", opt.run_dir,
                      opt.resume ? fmt::format("step {}", k.total_steps) : std::string(), rc.seed,
                      fmt::format("{} steps", c.total_timesteps), envs.evaluation().description(),

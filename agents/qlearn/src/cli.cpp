@@ -190,10 +190,7 @@ int cmd_train(const TrainArgs& a) {
   if (plant.empty())
     plant = fmt::format("# The plant this run acted on.\nenvironment: \"local twin, fast path\"\ndt: {}\nU: {}\n",
                         cfg.model.dt, cfg.model.U);
-  if (cfg.env.randomize.enabled())
-    plant += "# Training episodes ran on plants drawn around this one (evaluations on this one):\nrandomize: \"" +
-             cfg.env.randomize.describe() + "\"\n";
-  base::write_file_atomically(run.file("plant.yaml"), plant);
+  base::write_file_atomically(run.file("plant.yaml"), plant + env::describe_randomization(cfg.env.randomize));
 
   save(run.file("checkpoint.bin"));
   if (!done) {
@@ -229,6 +226,14 @@ struct EvalArgs {
   std::string checkpoint, config, env, out;
   std::vector<std::string> sets;
 };
+
+// The options naming a checkpoint and its configuration: the same for eval and robustness.
+void add_checkpoint_options(CLI::App* sub, EvalArgs& a) {
+  sub->add_option("--checkpoint", a.checkpoint, "checkpoint.bin or qtable_best.bin")->required();
+  sub->add_option("--config", a.config, "configuration (default: the one stored in the checkpoint)");
+  sub->add_option("--set", a.sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
+      ->take_all();
+}
 
 // The agent of a checkpoint, with the configuration it was trained with (or `config`) and `sets`
 // applied; `program` names the client to a daemon.
@@ -422,20 +427,14 @@ int main_cli(int argc, char** argv) {
 
   EvalArgs ea;
   auto* eval = app.add_subcommand("eval", "greedy evaluation of a checkpoint with the paper's protocol (JSON line)");
-  eval->add_option("--checkpoint", ea.checkpoint, "checkpoint.bin or qtable_best.bin")->required();
-  eval->add_option("--config", ea.config, "configuration (default: the one stored in the checkpoint)");
-  eval->add_option("--set", ea.sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
-      ->take_all();
+  add_checkpoint_options(eval, ea);
   eval->add_option("--env", ea.env, "local or tcp://host:port (default: the configuration's env.endpoint)");
   eval->add_option("--out", ea.out, "also write the episodes as CSV, inference.csv columns (default: none)");
   eval->footer("Example: pendulum-qlearn eval --checkpoint runs/q10/qtable_best.bin");
 
   RobustnessArgs ra;
   auto* robust = app.add_subcommand("robustness", "the evaluation protocol on a grid of mismatched plants");
-  robust->add_option("--checkpoint", ra.checkpoint, "checkpoint.bin or qtable_best.bin")->required();
-  robust->add_option("--config", ra.config, "configuration (default: the one stored in the checkpoint)");
-  robust->add_option("--set", ra.sets, "override a configuration key KEY=VALUE (repeatable), e.g. --set model.U=5.9")
-      ->take_all();
+  add_checkpoint_options(robust, ra);
   robust->add_option("--grid", ra.grid, "YAML grid of plants (default: the grid of docs/robustness.md)");
   robust->add_option("--out", ra.out, "folder for robustness.csv and robustness.md")->required();
   robust->add_option("--label", ra.label, "the policy's name in the report (default: the checkpoint and its step)");
