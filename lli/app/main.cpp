@@ -83,7 +83,7 @@ int serve(const std::string& config_file, const std::vector<std::string>& overri
     context.set(zmq::ctxopt::thread_sched_policy, SCHED_FIFO);
     context.set(zmq::ctxopt::thread_priority, settings.realtime.priority - 1);
   }
-  MonotonicClock clock;
+  pendulum::base::MonotonicClock clock;
   Server server(settings.server, daemon, clock, context);
   const BackendInfo& info = daemon.backend().info();
   spdlog::info("pendulum-lli {} (protocol pendulum.v1), config {}", pendulum::base::build_version(), config_file);
