@@ -301,6 +301,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
   // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
   bool rejected_last = false, band_previous = eighth ? false : band;
+  double h_previous = 0.0, err_previous = 1.0;  // the last accepted sub-step inside the band
   constexpr int kMaxSubsteps = 100000;
 
   while (t < T) {
@@ -440,9 +441,21 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       } else {
         f0 = fn;  // FSAL
       }
-      const double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
-                                                                 eighth && !was_band ? kGrowMax8 : 5.0)
-                                           : 0.2;
+      double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
+                                                           eighth && !was_band ? kGrowMax8 : 5.0)
+                                     : 0.2;
+      if (eighth && was_band) {
+        // Gustafsson's predictive controller (rodas.f, PRED = 1): where the error grows from one
+        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection.
+        if (h_previous > 0.0 && std::isfinite(err))
+          grow = std::min(grow, std::clamp(0.9 * (h / h_previous) *
+                                               std::pow(err_previous / std::max(err * err, 1e-20), 0.25),
+                                           0.2, 5.0));
+        h_previous = h;
+        err_previous = std::max(1e-2, err);
+      } else {
+        h_previous = 0.0;
+      }
       h *= rejected_last ? std::min(1.0, grow) : grow;
       rejected_last = false;
     } else {
