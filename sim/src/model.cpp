@@ -105,6 +105,15 @@ constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many t
 // sub-step (a stage or the end below this, as a fraction of the landing level) is an event too.
 constexpr double kExplicitFloor = 0.66;
 constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
+// Inside the band dop853 goes on wherever the friction is not stiff at the sub-step that the
+// tanh's curvature needs (a transit, a breakaway, the approach to sticking); RODAS4 only where it is
+// (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
+constexpr double kReach = 0.5;  // it moves u by at most this fraction of u's distance from tanh's
+                                // nearest poles (+-i pi/2), where the Taylor expansion converges,
+constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
+constexpr double kReachSlack = 1.5;    // a stage beyond this many reaches is an event (halved);
+constexpr double kExplicitStability = 3.0;  // h * stiffness at most this: half dop853's real
+                                            // stability interval (-6.4, 0)
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
 namespace dopri {
@@ -292,6 +301,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   HeldRhs::Jacobian J{};
   bool band = in_band(y[1]);
   Vec f0 = band ? rhs(y, J) : rhs(y);
+  bool jac_valid = band;
   int evaluations = 1, accepted = 0, rejected = 0;
   // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
   // its rules, kept for before/after comparisons.
@@ -316,12 +326,36 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double ratio = (std::copysign(landing, y[1]) - v_inf) / (y[1] - v_inf);
       if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
     }
+    // Inside the band: dop853 where its sub-step, kept within reach of the tanh's curvature, is
+    // stable; RODAS4 otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
+    // the sub-step may come to).
+    bool explicit_band = false;
+    double reach = 0.0;  // of this explicit sub-step, in u
+    if (eighth && band) {
+      const double u0 = p_.dry_sharpness * y[1];
+      const bool outward = f0[1] * y[1] > 0.0;
+      reach = kReach * std::sqrt(u0 * u0 + 2.4674011002723395);  // pi^2 / 4
+      if (outward) reach = std::max(reach, kReachOutward * std::fabs(u0));
+      const double speed = p_.dry_sharpness * std::fabs(f0[1]);
+      const double h_explicit = speed > 0.0 ? std::min(h, reach / speed) : h;
+      const double nearest = outward ? std::fabs(u0) : std::max(0.0, std::fabs(u0) - kReachSlack * reach);
+      const double sech = 1.0 / std::cosh(nearest);
+      const double stiffness = p_.dry_sharpness * p_.f_c * (1.0 + std::fabs(force_noise)) * sech * sech + p_.inv_tau;
+      if (h_explicit * stiffness <= kExplicitStability) {
+        explicit_band = true;
+        h = h_explicit;
+      }
+    }
+    if (band && !explicit_band && !jac_valid) {
+      f0 = rhs(y, J);
+      ++evaluations;
+    }
     const bool last = t + 1.01 * h >= T;
     if (last) h = T - t;
     Vec yn, fn;
     double err = 0.0, exponent;
     bool crossed = false;
-    if (band) {
+    if (band && !explicit_band) {
       using namespace rodas;
       exponent = 0.25;
       const StageSolver solve(J, 1.0 / (h * gamma));
@@ -362,7 +396,11 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       Vec K[kStages];
       K[0] = f0;
       const double v = y[1], floor = kExplicitFloor * landing;
-      const auto event = [&](double w) { return has_band && (w * v <= 0.0 || std::fabs(w) < floor); };
+      const double reach_v = kReachSlack * reach / p_.dry_sharpness;
+      const auto event = [&](double w) {
+        if (explicit_band) return std::fabs(w - v) > reach_v;  // beyond the sub-step's reach
+        return has_band && (w * v <= 0.0 || std::fabs(w) < floor);
+      };
       for (int st = 1; st < kStages; ++st) {
         Vec u;
         for (int i = 0; i < 4; ++i) {
@@ -435,16 +473,18 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       if (give_up || t >= T) break;
       const bool was_band = band;
       band = in_band(y[1]);
-      if (band || was_band) {
-        f0 = band ? rhs(y, J) : rhs(y);
-        ++evaluations;
-      } else {
+      if (explicit_band || (!band && !was_band)) {
         f0 = fn;  // FSAL
+        jac_valid = false;
+      } else {
+        f0 = band ? rhs(y, J) : rhs(y);
+        jac_valid = band;
+        ++evaluations;
       }
       double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
                                                            eighth && !was_band ? kGrowMax8 : 5.0)
                                      : 0.2;
-      if (eighth && was_band) {
+      if (eighth && was_band && !explicit_band) {
         // Gustafsson's predictive controller (rodas.f, PRED = 1): where the error grows from one
         // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection.
         if (h_previous > 0.0 && std::isfinite(err))
@@ -461,7 +501,9 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     } else {
       ++rejected;
       rejected_last = true;
-      if (crossed && err <= 1.0) {
+      if (crossed && explicit_band) {
+        h *= 0.5;  // a stage went beyond the sub-step's reach
+      } else if (crossed && err <= 1.0) {
         // Land just inside the band, at |xdot| = landing, from the acceleration at the start.
         const double a = std::fabs(f0[1]);
         const double to_landing = (std::fabs(y[1]) - landing) / std::max(a, 1e-300);

@@ -55,7 +55,9 @@ struct Worst {
 };
 
 // Largest component error of each case (angles modulo 2 pi), for the given integrator.
-std::array<Worst, 3> replay(const std::vector<Case>& cases, sim::IntegratorTolerance tol, double* rhs_mean) {
+// `model` may change the parameters the integrator is given (a deliberately wrong model).
+std::array<Worst, 3> replay(const std::vector<Case>& cases, sim::IntegratorTolerance tol, double* rhs_mean,
+                            void (*model)(sim::Parameters&) = nullptr) {
   std::array<Worst, 3> worst{};
   long evaluations = 0;
   for (size_t k = 0; k < cases.size(); ++k) {
@@ -64,6 +66,7 @@ std::array<Worst, 3> replay(const std::vector<Case>& cases, sim::IntegratorToler
     p.U = c.U;
     p.f_c = c.f_c;
     p.k_nu = c.k_nu;
+    if (model) model(p);
     const sim::Simulator simulator(p, tol);
     sim::StepStats stats;
     const sim::State n = simulator.step(c.from, c.action * c.U, 0.0, &stats);
@@ -121,4 +124,21 @@ TEST_CASE("sim: stick-slip stress set: the former Dormand-Prince integrator does
   CHECK(worst[0].error > 1e-7);
   CHECK(worst[0].above > 0);
   WARN("Dormand-Prince, random stick-slip cases: worst " << describe(cases, worst[0]));
+}
+
+// The set must also notice a slightly wrong model: the tanh 1e-4 of itself wider, or the dry
+// friction 1e-6 of itself stronger, each puts cases of the random group beyond 1e-7 (measured:
+// 6.2e-7 and 8.9e-7 at worst, with thousands of cases above).
+TEST_CASE("sim: stick-slip stress set: a slightly wrong friction model does not pass it") {
+  const std::vector<Case> cases = load_stress_set();
+  const auto wider = replay(cases, sim::IntegratorTolerance{}, nullptr,
+                            [](sim::Parameters& p) { p.dry_sharpness *= 1.0 - 1e-4; });
+  CHECK(wider[0].error > 1e-7);
+  CHECK(wider[0].above > 100);
+  WARN("tanh 1e-4 wider: worst " << describe(cases, wider[0]));
+  const auto stronger = replay(cases, sim::IntegratorTolerance{}, nullptr,
+                               [](sim::Parameters& p) { p.f_c *= 1.0 + 1e-6; });
+  CHECK(stronger[0].error > 1e-7);
+  CHECK(stronger[0].above > 100);
+  WARN("f_c 1e-6 stronger: worst " << describe(cases, stronger[0]));
 }
