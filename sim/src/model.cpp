@@ -154,6 +154,49 @@ constexpr double e5[kStages + 1] = {0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.
 constexpr double e3[kStages + 1] = {-0.18980075407240762, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, -0.4226823213237919, -0.1521609496625161, 0.20136540080403034, 0.02265179219836082, 0.0};
 }  // namespace dop853
 
+// One dop853 sub-step of y' = f(y) from y, with f0 = f(y): the solution yn, fn = f(yn) (FSAL) and
+// the error relative to the tolerance (dop853's estimate). `stage` sees every stage's state and
+// the end point, for events.
+template <class F, class Stage>
+double dop853_substep(const F& f, const Vec& y, const Vec& f0, double h, const IntegratorTolerance& tol,
+                      Vec& yn, Vec& fn, Stage&& stage) {
+  using namespace dop853;
+  Vec K[kStages];
+  K[0] = f0;
+  for (int st = 1; st < kStages; ++st) {
+    Vec u;
+    for (int i = 0; i < 4; ++i) {
+      double sum = 0.0;
+      for (int j = 0; j < st; ++j) sum += a[st][j] * K[j][i];
+      u[i] = y[i] + h * sum;
+    }
+    stage(u);
+    K[st] = f(u);
+  }
+  for (int i = 0; i < 4; ++i) {
+    double sum = 0.0;
+    for (int j = 0; j < kStages; ++j) sum += b[j] * K[j][i];
+    yn[i] = y[i] + h * sum;
+  }
+  stage(yn);
+  fn = f(yn);
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    double s5 = e5[kStages] * fn[i], s3 = e3[kStages] * fn[i];
+    for (int j = 0; j < kStages; ++j) {
+      s5 += e5[j] * K[j][i];
+      s3 += e3[j] * K[j][i];
+    }
+    // dop853's estimate, per component: the 5th-order error, damped where the 3rd-order one
+    // shows it is not yet asymptotic.
+    const double d = std::sqrt(s5 * s5 + 0.01 * s3 * s3);
+    const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, e / scale);
+  }
+  return err;
+}
+
 }  // namespace
 
 std::string_view to_string(Integrator method) {
@@ -391,47 +434,15 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         err = std::max(err, std::fabs(k6[i]) / scale);
       }
     } else if (eighth) {
-      using namespace dop853;
       exponent = 0.125;
-      Vec K[kStages];
-      K[0] = f0;
       const double v = y[1], floor = kExplicitFloor * landing;
       const double reach_v = kReachSlack * reach / p_.dry_sharpness;
-      const auto event = [&](double w) {
-        if (explicit_band) return std::fabs(w - v) > reach_v;  // beyond the sub-step's reach
-        return has_band && (w * v <= 0.0 || std::fabs(w) < floor);
+      const auto event = [&](const Vec& w) {
+        if (explicit_band) crossed = crossed || std::fabs(w[1] - v) > reach_v;  // beyond the reach
+        else if (has_band) crossed = crossed || w[1] * v <= 0.0 || std::fabs(w[1]) < floor;
       };
-      for (int st = 1; st < kStages; ++st) {
-        Vec u;
-        for (int i = 0; i < 4; ++i) {
-          double sum = 0.0;
-          for (int j = 0; j < st; ++j) sum += a[st][j] * K[j][i];
-          u[i] = y[i] + h * sum;
-        }
-        crossed = crossed || event(u[1]);
-        K[st] = rhs(u);
-      }
-      for (int i = 0; i < 4; ++i) {
-        double sum = 0.0;
-        for (int j = 0; j < kStages; ++j) sum += b[j] * K[j][i];
-        yn[i] = y[i] + h * sum;
-      }
-      crossed = crossed || event(yn[1]);
-      fn = rhs(yn);
-      evaluations += kStages;
-      for (int i = 0; i < 4; ++i) {
-        double s5 = e5[kStages] * fn[i], s3 = e3[kStages] * fn[i];
-        for (int j = 0; j < kStages; ++j) {
-          s5 += e5[j] * K[j][i];
-          s3 += e3[j] * K[j][i];
-        }
-        // dop853's estimate, per component: the 5th-order error, damped where the 3rd-order one
-        // shows it is not yet asymptotic.
-        const double d = std::sqrt(s5 * s5 + 0.01 * s3 * s3);
-        const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
-        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
-        err = std::max(err, e / scale);
-      }
+      err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
+      evaluations += dop853::kStages;
     } else {
       using namespace dopri;
       exponent = 0.2;
