@@ -108,7 +108,7 @@ constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method
 // Inside the band dop853 goes on wherever the friction is not stiff at the sub-step that the
 // tanh's curvature needs (a transit, a breakaway, the approach to sticking); RODAS4 only where it is
 // (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
-constexpr double kReach = 0.5;  // it moves u by at most this fraction of u's distance from tanh's
+constexpr double kReach = 0.4;  // it moves u by at most this fraction of u's distance from tanh's
                                 // nearest poles (+-i pi/2), where the Taylor expansion converges,
 constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
 constexpr double kReachSlack = 1.5;    // a stage beyond this many reaches is an event (halved);
