@@ -322,16 +322,20 @@ State Simulator::step_dormand_prince(const State& s, double voltage, double forc
   return {y[0], y[1], y[2], y[3]};
 }
 
-// Why this integrator: the system is stiff only through one scalar term, the dry friction
-// tanh(1000 xdot), and only inside its band |1000 xdot| < 19.5; outside, tanh is exactly +-1 in
+// Why this integrator (sim/README.md has the figures): the system is stiff only through one scalar
+// term, the dry friction tanh(1000 xdot), and only where the cart sits at the tanh's centre
+// (stiffness k f_c sech^2(k xdot)); beyond |1000 xdot| = 19.5 (the band) tanh is exactly +-1 in
 // double precision and the right-hand side is smooth and non-stiff (|J| ~ 20 1/s). So:
-//  - outside the band: explicit Dormand-Prince 5(4), FSAL, error-controlled: large sub-steps;
-//  - inside the band: RODAS4, linearly implicit with the exact Jacobian, L-stable: the sub-step
-//    follows accuracy, not the friction's stiffness (the cart held by friction costs a few
-//    sub-steps, not one per 2 ms);
-//  - the band edge is an event: an explicit sub-step that would carry xdot across the band (the
-//    former integrator's failure: its error estimate did not see the switch it stepped over) is
-//    retried so that it ends just inside the band, where RODAS4 takes over.
+//  - outside the band: dop853, FSAL, error-controlled: 2-3 sub-steps per dt;
+//  - inside the band, dop853 as well wherever it is stable at a sub-step that stays within reach of
+//    the tanh's curvature (kReach: the stages stay where its Taylor series converges, so the
+//    estimate sees the curvature): every passage through the band, which needs short sub-steps
+//    for accuracy anyway;
+//  - RODAS4 (linearly implicit, exact Jacobian, L-stable) where such a sub-step would not be
+//    stable: the cart held, where the sub-step then follows the pendulum, not the friction;
+//  - the band edge from outside is an event: an explicit sub-step that would carry xdot across
+//    the band or deep into it (the first integrator's failure: its error estimate did not see
+//    the switch it stepped over) is retried so that it ends just inside, at the landing level.
 State Simulator::step_switched(const State& s, double voltage, double force_noise, StepStats* stats) const {
   Vec y{s.x, s.xdot, s.theta, s.thetadot};
   const double T = p_.dt;

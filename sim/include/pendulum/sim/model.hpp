@@ -66,10 +66,11 @@ StateRate rate(const Parameters& p, const State& s, double force);
 
 // The integrator of the full model (sim/README.md says why the default is what it is).
 enum class Integrator {
-  switched,          // Dormand-Prince 8(5,3) where the dry friction is saturated (smooth, non-stiff),
-                     // RODAS4 (linearly implicit, exact Jacobian, L-stable) inside its tanh band,
-                     // the band edge located as an event
-  switched_dopri5,   // the same with Dormand-Prince 5(4) outside the band: the former default
+  switched,          // Dormand-Prince 8(5,3) wherever it is stable (outside the dry friction's tanh
+                     // band and through it, each sub-step within reach of the tanh's curvature),
+                     // RODAS4 (linearly implicit, exact Jacobian, L-stable) where the friction holds
+                     // the cart; the band edge located as an event
+  switched_dopri5,   // an earlier default: Dormand-Prince 5(4) outside the band, RODAS4 all through it
   dormand_prince,    // explicit Dormand-Prince 5(4) everywhere: the first integrator
 };
 std::string_view to_string(Integrator method);
