@@ -105,6 +105,15 @@ constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many t
 // sub-step (a stage or the end below this, as a fraction of the landing level) is an event too.
 constexpr double kExplicitFloor = 0.66;
 constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
+// Inside the band dop853 goes on wherever the friction is not stiff at the sub-step that the
+// tanh's curvature needs (a transit, a breakaway, the approach to sticking); RODAS4 only where it is
+// (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
+constexpr double kReach = 0.4;  // it moves u by at most this fraction of u's distance from tanh's
+                                // nearest poles (+-i pi/2), where the Taylor expansion converges,
+constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
+constexpr double kReachSlack = 1.5;    // a stage beyond this many reaches is an event (halved);
+constexpr double kExplicitStability = 3.0;  // h * stiffness at most this: half dop853's real
+                                            // stability interval (-6.4, 0)
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
 namespace dopri {
@@ -144,6 +153,49 @@ constexpr double b[kStages] = {0.054293734116568765, 0.0, 0.0, 0.0, 0.0, 4.45031
 constexpr double e5[kStages + 1] = {0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.2251564463762044, -0.4957589496572502, 1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571, -0.022355307863886294, 0.0};
 constexpr double e3[kStages + 1] = {-0.18980075407240762, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585, -0.4226823213237919, -0.1521609496625161, 0.20136540080403034, 0.02265179219836082, 0.0};
 }  // namespace dop853
+
+// One dop853 sub-step of y' = f(y) from y, with f0 = f(y): the solution yn, fn = f(yn) (FSAL) and
+// the error relative to the tolerance (dop853's estimate). `stage` sees every stage's state and
+// the end point, for events.
+template <class F, class Stage>
+double dop853_substep(const F& f, const Vec& y, const Vec& f0, double h, const IntegratorTolerance& tol,
+                      Vec& yn, Vec& fn, Stage&& stage) {
+  using namespace dop853;
+  Vec K[kStages];
+  K[0] = f0;
+  for (int st = 1; st < kStages; ++st) {
+    Vec u;
+    for (int i = 0; i < 4; ++i) {
+      double sum = 0.0;
+      for (int j = 0; j < st; ++j) sum += a[st][j] * K[j][i];
+      u[i] = y[i] + h * sum;
+    }
+    stage(u);
+    K[st] = f(u);
+  }
+  for (int i = 0; i < 4; ++i) {
+    double sum = 0.0;
+    for (int j = 0; j < kStages; ++j) sum += b[j] * K[j][i];
+    yn[i] = y[i] + h * sum;
+  }
+  stage(yn);
+  fn = f(yn);
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    double s5 = e5[kStages] * fn[i], s3 = e3[kStages] * fn[i];
+    for (int j = 0; j < kStages; ++j) {
+      s5 += e5[j] * K[j][i];
+      s3 += e3[j] * K[j][i];
+    }
+    // dop853's estimate, per component: the 5th-order error, damped where the 3rd-order one
+    // shows it is not yet asymptotic.
+    const double d = std::sqrt(s5 * s5 + 0.01 * s3 * s3);
+    const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, e / scale);
+  }
+  return err;
+}
 
 }  // namespace
 
@@ -270,16 +322,20 @@ State Simulator::step_dormand_prince(const State& s, double voltage, double forc
   return {y[0], y[1], y[2], y[3]};
 }
 
-// Why this integrator: the system is stiff only through one scalar term, the dry friction
-// tanh(1000 xdot), and only inside its band |1000 xdot| < 19.5; outside, tanh is exactly +-1 in
+// Why this integrator (sim/README.md has the figures): the system is stiff only through one scalar
+// term, the dry friction tanh(1000 xdot), and only where the cart sits at the tanh's centre
+// (stiffness k f_c sech^2(k xdot)); beyond |1000 xdot| = 19.5 (the band) tanh is exactly +-1 in
 // double precision and the right-hand side is smooth and non-stiff (|J| ~ 20 1/s). So:
-//  - outside the band: explicit Dormand-Prince 5(4), FSAL, error-controlled: large sub-steps;
-//  - inside the band: RODAS4, linearly implicit with the exact Jacobian, L-stable: the sub-step
-//    follows accuracy, not the friction's stiffness (the cart held by friction costs a few
-//    sub-steps, not one per 2 ms);
-//  - the band edge is an event: an explicit sub-step that would carry xdot across the band (the
-//    former integrator's failure: its error estimate did not see the switch it stepped over) is
-//    retried so that it ends just inside the band, where RODAS4 takes over.
+//  - outside the band: dop853, FSAL, error-controlled: 2-3 sub-steps per dt;
+//  - inside the band, dop853 as well wherever it is stable at a sub-step that stays within reach of
+//    the tanh's curvature (kReach: the stages stay where its Taylor series converges, so the
+//    estimate sees the curvature): every passage through the band, which needs short sub-steps
+//    for accuracy anyway;
+//  - RODAS4 (linearly implicit, exact Jacobian, L-stable) where such a sub-step would not be
+//    stable: the cart held, where the sub-step then follows the pendulum, not the friction;
+//  - the band edge from outside is an event: an explicit sub-step that would carry xdot across
+//    the band or deep into it (the first integrator's failure: its error estimate did not see
+//    the switch it stepped over) is retried so that it ends just inside, at the landing level.
 State Simulator::step_switched(const State& s, double voltage, double force_noise, StepStats* stats) const {
   Vec y{s.x, s.xdot, s.theta, s.thetadot};
   const double T = p_.dt;
@@ -292,6 +348,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   HeldRhs::Jacobian J{};
   bool band = in_band(y[1]);
   Vec f0 = band ? rhs(y, J) : rhs(y);
+  bool jac_valid = band;
   int evaluations = 1, accepted = 0, rejected = 0;
   // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
   // its rules, kept for before/after comparisons.
@@ -301,6 +358,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
   // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
   bool rejected_last = false, band_previous = eighth ? false : band;
+  double h_previous = 0.0, err_previous = 1.0;  // the last accepted sub-step inside the band
   constexpr int kMaxSubsteps = 100000;
 
   while (t < T) {
@@ -315,12 +373,36 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double ratio = (std::copysign(landing, y[1]) - v_inf) / (y[1] - v_inf);
       if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
     }
+    // Inside the band: dop853 where its sub-step, kept within reach of the tanh's curvature, is
+    // stable; RODAS4 otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
+    // the sub-step may come to).
+    bool explicit_band = false;
+    double reach = 0.0;  // of this explicit sub-step, in u
+    if (eighth && band) {
+      const double u0 = p_.dry_sharpness * y[1];
+      const bool outward = f0[1] * y[1] > 0.0;
+      reach = kReach * std::sqrt(u0 * u0 + 2.4674011002723395);  // pi^2 / 4
+      if (outward) reach = std::max(reach, kReachOutward * std::fabs(u0));
+      const double speed = p_.dry_sharpness * std::fabs(f0[1]);
+      const double h_explicit = speed > 0.0 ? std::min(h, reach / speed) : h;
+      const double nearest = outward ? std::fabs(u0) : std::max(0.0, std::fabs(u0) - kReachSlack * reach);
+      const double sech = 1.0 / std::cosh(nearest);
+      const double stiffness = p_.dry_sharpness * p_.f_c * (1.0 + std::fabs(force_noise)) * sech * sech + p_.inv_tau;
+      if (h_explicit * stiffness <= kExplicitStability) {
+        explicit_band = true;
+        h = h_explicit;
+      }
+    }
+    if (band && !explicit_band && !jac_valid) {
+      f0 = rhs(y, J);
+      ++evaluations;
+    }
     const bool last = t + 1.01 * h >= T;
     if (last) h = T - t;
     Vec yn, fn;
     double err = 0.0, exponent;
     bool crossed = false;
-    if (band) {
+    if (band && !explicit_band) {
       using namespace rodas;
       exponent = 0.25;
       const StageSolver solve(J, 1.0 / (h * gamma));
@@ -356,43 +438,15 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         err = std::max(err, std::fabs(k6[i]) / scale);
       }
     } else if (eighth) {
-      using namespace dop853;
       exponent = 0.125;
-      Vec K[kStages];
-      K[0] = f0;
       const double v = y[1], floor = kExplicitFloor * landing;
-      const auto event = [&](double w) { return has_band && (w * v <= 0.0 || std::fabs(w) < floor); };
-      for (int st = 1; st < kStages; ++st) {
-        Vec u;
-        for (int i = 0; i < 4; ++i) {
-          double sum = 0.0;
-          for (int j = 0; j < st; ++j) sum += a[st][j] * K[j][i];
-          u[i] = y[i] + h * sum;
-        }
-        crossed = crossed || event(u[1]);
-        K[st] = rhs(u);
-      }
-      for (int i = 0; i < 4; ++i) {
-        double sum = 0.0;
-        for (int j = 0; j < kStages; ++j) sum += b[j] * K[j][i];
-        yn[i] = y[i] + h * sum;
-      }
-      crossed = crossed || event(yn[1]);
-      fn = rhs(yn);
-      evaluations += kStages;
-      for (int i = 0; i < 4; ++i) {
-        double s5 = e5[kStages] * fn[i], s3 = e3[kStages] * fn[i];
-        for (int j = 0; j < kStages; ++j) {
-          s5 += e5[j] * K[j][i];
-          s3 += e3[j] * K[j][i];
-        }
-        // dop853's estimate, per component: the 5th-order error, damped where the 3rd-order one
-        // shows it is not yet asymptotic.
-        const double d = std::sqrt(s5 * s5 + 0.01 * s3 * s3);
-        const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
-        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
-        err = std::max(err, e / scale);
-      }
+      const double reach_v = kReachSlack * reach / p_.dry_sharpness;
+      const auto event = [&](const Vec& w) {
+        if (explicit_band) crossed = crossed || std::fabs(w[1] - v) > reach_v;  // beyond the reach
+        else if (has_band) crossed = crossed || w[1] * v <= 0.0 || std::fabs(w[1]) < floor;
+      };
+      err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
+      evaluations += dop853::kStages;
     } else {
       using namespace dopri;
       exponent = 0.2;
@@ -434,21 +488,37 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       if (give_up || t >= T) break;
       const bool was_band = band;
       band = in_band(y[1]);
-      if (band || was_band) {
-        f0 = band ? rhs(y, J) : rhs(y);
-        ++evaluations;
-      } else {
+      if (explicit_band || (!band && !was_band)) {
         f0 = fn;  // FSAL
+        jac_valid = false;
+      } else {
+        f0 = band ? rhs(y, J) : rhs(y);
+        jac_valid = band;
+        ++evaluations;
       }
-      const double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
-                                                                 eighth && !was_band ? kGrowMax8 : 5.0)
-                                           : 0.2;
+      double grow = std::isfinite(err) ? std::clamp(0.9 * std::pow(std::max(err, 1e-10), -exponent), 0.2,
+                                                           eighth && !was_band ? kGrowMax8 : 5.0)
+                                     : 0.2;
+      if (eighth && was_band && !explicit_band) {
+        // Gustafsson's predictive controller (rodas.f, PRED = 1): where the error grows from one
+        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection.
+        if (h_previous > 0.0 && std::isfinite(err))
+          grow = std::min(grow, std::clamp(0.9 * (h / h_previous) *
+                                               std::pow(err_previous / std::max(err * err, 1e-20), 0.25),
+                                           0.2, 5.0));
+        h_previous = h;
+        err_previous = std::max(1e-2, err);
+      } else {
+        h_previous = 0.0;
+      }
       h *= rejected_last ? std::min(1.0, grow) : grow;
       rejected_last = false;
     } else {
       ++rejected;
       rejected_last = true;
-      if (crossed && err <= 1.0) {
+      if (crossed && explicit_band) {
+        h *= 0.5;  // a stage went beyond the sub-step's reach
+      } else if (crossed && err <= 1.0) {
         // Land just inside the band, at |xdot| = landing, from the acceleration at the start.
         const double a = std::fabs(f0[1]);
         const double to_landing = (std::fabs(y[1]) - landing) / std::max(a, 1e-300);
