@@ -89,9 +89,11 @@ def python_env():
     return dict(os.environ)
 
 
-def run_agent(endpoint, mode, *args):
-    """This test's own agent process (agent_main below), line-buffered stdout."""
-    return subprocess.Popen([sys.executable, os.path.abspath(__file__), mode, endpoint, *args],
+def run_agent(endpoint, mode, *args, fifo_priority=0):
+    """This test's own agent process (agent_main below), line-buffered stdout; with
+    fifo_priority, under SCHED_FIFO at that priority (chrt), as a real-time controller runs."""
+    prefix = ["chrt", "-f", str(fifo_priority)] if fifo_priority else []
+    return subprocess.Popen(prefix + [sys.executable, os.path.abspath(__file__), mode, endpoint, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                             env=python_env())
 

@@ -17,8 +17,9 @@ Attacks:
   oversized      64 KiB requests (ERROR_CODE_OVERSIZED, counted) and 2 MiB ones (closed unanswered)
   flood          as many small requests as possible, 64 in flight
   churn          connect, Hello, close, as fast as possible (the next-tick share is a figure here)
-  churn-rt       the same against the daemon at realtime.priority 50, as the rig's config runs it:
-                 the next-tick bound holds (skipped, exit 77, where SCHED_FIFO is refused)
+  churn-rt       the same against the daemon at realtime.priority 50, as the rig's config runs it,
+                 and the controller at SCHED_FIFO 40: the next-tick bound holds (skipped, exit 77,
+                 where SCHED_FIFO is refused)
 Single checks:
   fd-reuse       a closed lease holder's disconnect is never applied to a newcomer on its
                  descriptor: under a flooding client, the holder resets and closes, a newcomer
@@ -46,6 +47,10 @@ WATCHDOG = 2
 RT = ["twin.action_delay_s=0", f"watchdog.ticks={WATCHDOG}", "log.stats_interval_s=0"]
 ATTACK_S = 4.0
 RSS_BOUND_KB = 16 * 1024  # growth during any one attack
+# Against a daemon at a real-time priority the controller runs real-time too (below the daemon),
+# as a controller on the rig would: its send time is taken before its own libzmq I/O thread writes
+# the request, and at normal priority on a loaded machine that thread alone can be late by ticks.
+CONTROLLER_FIFO = 40
 
 
 class RssSampler(threading.Thread):
@@ -255,7 +260,7 @@ def real_time_attack(name, settings=(), label=None, bounded=True):
               "the daemon was refused it")
         sys.exit(77)
     rec = h.Recorder(d.telemetry)
-    agent = h.run_agent(d.control, "steady")
+    agent = h.run_agent(d.control, "steady", fifo_priority=CONTROLLER_FIFO if settings else 0)
     lines = h.Lines(agent)
     lines.wait_count(41, 30)
     with lli.Client(d.control, name="hostile-probe") as c:
@@ -293,8 +298,8 @@ def real_time_attack(name, settings=(), label=None, bounded=True):
     # normal priority, on two cores shared with the attacker, a request may then reach the loop
     # after the tick it was meant for (90-97 % at the next tick at load average 15, 81 % at 35):
     # for plain churn that is a figure, not a bound. With realtime.priority, as the rig's config
-    # runs, the loop and the I/O thread (created after it, so SCHED_FIFO too) come first and the
-    # bound holds: that is churn-rt. RSS, watchdog and SIGTERM checks hold for every attack.
+    # runs, the loop and the I/O thread (one below it) come first, the controller runs
+    # real-time too, and the bound holds: that is churn-rt. RSS, watchdog and SIGTERM checks hold for every attack.
     if bounded:
         h.check(on_time >= 0.95, f"{100 * on_time:.1f} % of its steps answered at the next tick (bound 95 %)")
         h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
