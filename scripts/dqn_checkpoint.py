@@ -9,7 +9,10 @@ run its greedy policy.
         states and exits 1 if one differs from the C++ policy's (ties within 1e-4 excepted)
 
 As a library: `policy = load(path)`; `policy.q(obs)` (obs = x, xdot, cos θ, sin θ, θdot),
-`policy.greedy(obs)` -> 0 (-U), 1 (0 V), 2 (+U).
+`policy.greedy(obs)` -> 0 (-U), 1 (0 V), 2 (+U). A network trained with dqn.observation_history
+= k takes the last k observations, newest first (`policy.history`, from the checkpoint's
+observation.history): `policy.stack([obs_t, obs_t-1, ...])` builds its input, repeating the
+oldest given observation as the C++ code does at an episode's start.
 """
 import argparse
 import csv
@@ -43,6 +46,17 @@ class Policy:
             if layer.activation not in ("relu", "identity"):
                 raise ValueError(f"unknown activation {layer.activation!r}")
             self.layers.append((w, b, layer.activation))
+        self.history = max(1, message.observation.history)
+        if not self.layers or self.layers[0][0].shape[1] != 5 * self.history:
+            raise ValueError(f"the network's input ({self.layers[0][0].shape[1] if self.layers else 0}) is not "
+                             f"{self.history} observation(s) of 5")
+
+    def stack(self, recent):
+        """The network's input from observations newest first (at least one); missing older ones
+        repeat the oldest given, as at an episode's start."""
+        recent = list(recent)[:self.history]
+        recent += [recent[-1]] * (self.history - len(recent))
+        return np.concatenate([np.asarray(o, dtype=np.float32) for o in recent])
 
     @property
     def sizes(self):
@@ -75,13 +89,17 @@ def compare_trajectory(policy, path, tie=1e-4):
     """Every row k >= 1 of a trajectory holds the action chosen from the state of row k-1."""
     checked = mismatched = ties = 0
     prev = None
+    recent = []  # this episode's observations, newest first
     with open(path) as f:
         for row in csv.DictReader(f):
             step = int(row["step"])
+            if step == 0:
+                recent = []
             if step > 0 and prev is not None:
                 x, xdot, th, thdot = (float(prev[k]) for k in ("x", "xdot", "theta", "thetadot"))
-                obs = np.array([x, xdot, math.cos(th), math.sin(th), thdot], dtype=np.float32)
-                q = policy.q(obs)
+                recent.insert(0, np.array([x, xdot, math.cos(th), math.sin(th), thdot], dtype=np.float32))
+                del recent[policy.history:]
+                q = policy.q(policy.stack(recent))
                 mine, theirs = int(np.argmax(q)), int(row["action"])
                 checked += 1
                 if mine != theirs:
@@ -110,7 +128,8 @@ def main():
     policy = load(a.checkpoint, a.proto_dir)
     m = policy.message
     print(f"{a.checkpoint}: {m.kind} checkpoint, network {'-'.join(map(str, policy.sizes))}, "
-          f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V")
+          f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V"
+          + (f", input: the last {policy.history} observations" if policy.history > 1 else ""))
     if a.trajectory:
         checked, bad, ties = compare_trajectory(policy, a.trajectory)
         print(f"{a.trajectory}: {checked} actions compared, {bad} differ, {ties} ties within 1e-4")

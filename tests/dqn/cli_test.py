@@ -10,6 +10,8 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--bin", required=True)
 ap.add_argument("--source", required=True)
@@ -78,6 +80,37 @@ py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_
                      "--proto-dir", a.python_proto, "--trajectory", traj], capture_output=True, text=True)
 print(py.stdout, py.stderr)
 check(py.returncode == 0 and " 0 differ" in py.stdout, "python greedy actions match C++")
+
+# An observation history (dqn.observation_history = 3): the checkpoint says so, the Python reader
+# stacks the recorded states as the C++ policy does (and a reader that ignores the history does
+# not), and the robustness grid's nominal plant scores what eval scores (a reset per episode).
+rh = os.path.join(a.work, "run-history")
+run("train", "--config", tiny, "--run-dir", rh, "--set", "dqn.total_timesteps=2000", "--set", "dqn.observation_history=3")
+best_h = os.path.join(rh, "best.pb")
+traj_h = os.path.join(a.work, "traj-history.csv")
+ev_h = json.loads(run("eval", "--checkpoint", best_h, "--json", "--trajectory", traj_h).stdout)
+check(abs(ev_h["score"] - json.load(open(os.path.join(rh, "summary.json")))["best_score"]) < 1e-8,
+      "eval score of a history checkpoint equals its best_score")
+py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best_h,
+                     "--proto-dir", a.python_proto, "--trajectory", traj_h], capture_output=True, text=True)
+print(py.stdout, py.stderr)
+check(py.returncode == 0 and " 0 differ" in py.stdout and "the last 3 observations" in py.stdout,
+      "python greedy actions of a history checkpoint match C++")
+sys.path.insert(0, os.path.join(a.source, "scripts"))
+import dqn_checkpoint  # noqa: E402
+pol = dqn_checkpoint.load(best_h, a.python_proto)
+check(pol.history == 3 and pol.sizes[0] == 15, "the reader sees 3 stacked observations (15 inputs)")
+pol.stack = lambda recent: np.concatenate([np.asarray(list(recent)[0], dtype=np.float32)] * 3)  # current only
+_, naive_bad, _ = dqn_checkpoint.compare_trajectory(pol, traj_h)
+check(naive_bad > 0, f"a reader that repeats the current observation differs ({naive_bad} actions): the test can fail")
+rob = os.path.join(a.work, "rob-history")
+run("robustness", "--checkpoint", best_h, "--out", rob)
+with open(os.path.join(rob, "robustness.csv")) as f:
+    nominal = next(r for r in csv.DictReader(f) if r["group"] == "nominal")
+check(abs(float(nominal["score"]) - ev_h["score"]) < 1e-6, "robustness nominal score of a history checkpoint = eval's")
+p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-h"), "--set", "dqn.observation_history=0",
+        expect=2)
+check("dqn.observation_history" in p.stderr, "observation_history 0 is refused naming the key")
 
 # The plot script draws the run over the authors' curves.
 png = os.path.join(a.work, "curves.png")

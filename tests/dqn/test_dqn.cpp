@@ -10,6 +10,7 @@
 #include "pendulum/base/config.hpp"
 #include "pendulum/dqn/checkpoint.hpp"
 #include "pendulum/dqn/config.hpp"
+#include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/dqn/learner.hpp"
 #include "pendulum/dqn/replay_buffer.hpp"
 #include "pendulum/dqn/trainer.hpp"
@@ -293,6 +294,8 @@ TEST_CASE("dqn: bad configurations are refused naming the file and the key") {
   CHECK_THAT(error_of({"dqn.batch_size=big"}), Catch::Contains("dqn.batch_size") && Catch::Contains("wrong type"));
   CHECK_THAT(error_of({"model.U=-3"}), Catch::Contains("U"));
   CHECK_THAT(error_of({"surprise=1"}), Catch::Contains("surprise"));
+  CHECK_THAT(error_of({"dqn.observation_history=0"}), Catch::Contains("dqn.observation_history"));
+  CHECK_THAT(error_of({"dqn.observation_history=17"}), Catch::Contains("dqn.observation_history"));
   CHECK(error_of({}) == "accepted");
   // The paper's file reads as the paper's numbers.
   const auto paper = dqn::read_run_config(
@@ -367,4 +370,77 @@ TEST_CASE("dqn: randomisation over a daemon is refused naming the keys") {
     CHECK_THAT(e.what(), Catch::Contains("tiny.yaml") && Catch::Contains("env.endpoint") &&
                              Catch::Contains("model.randomize"));
   }
+}
+
+TEST_CASE("dqn: the observation history stacks the last k observations, newest first") {
+  auto obs = [](double v) { return sim::Observation{v, v + 0.1, v + 0.2, v + 0.3, v + 0.4}; };
+  dqn::ObservationHistory h(3);
+  REQUIRE(h.size() == 15);
+  const float* p = h.reset(obs(1));
+  for (int i = 0; i < 15; ++i) CHECK(p[i] == float(1 + 0.1 * (i % 5)));  // the first fills every slot
+  h.push(obs(2));
+  p = h.push(obs(3));
+  for (int i = 0; i < 5; ++i) {
+    CHECK(p[i] == float(3 + 0.1 * i));       // t
+    CHECK(p[5 + i] == float(2 + 0.1 * i));   // t-1
+    CHECK(p[10 + i] == float(1 + 0.1 * i));  // t-2
+  }
+  p = h.reset(obs(7));  // a new episode forgets the old one
+  for (int i = 0; i < 15; ++i) CHECK(p[i] == float(7 + 0.1 * (i % 5)));
+  dqn::ObservationHistory one(1);
+  p = one.reset(obs(1));
+  p = one.push(obs(4));
+  for (int i = 0; i < 5; ++i) CHECK(p[i] == float(4 + 0.1 * i));
+  CHECK_THROWS(dqn::ObservationHistory(0));
+}
+
+TEST_CASE("dqn: a run with an observation history records it, evaluates with it and resumes exactly") {
+  const std::vector<std::string> o{"dqn.observation_history=3"};
+  const fs::path a = fresh_dir("hist-whole"), b = fresh_dir("hist-split");
+  dqn::TrainOptions whole;
+  whole.config = tiny(o);
+  whole.run_dir = a;
+  REQUIRE(dqn::train(whole).complete);
+  const auto best = dqn::read_checkpoint(a / "best.pb");
+  const nn::Mlp net = dqn::network_from_proto(best.network(), "best.pb");
+  CHECK(net.input_size() == 15);
+  CHECK(best.observation().history() == 3);
+  REQUIRE(best.observation().names_size() == 15);
+  CHECK(best.observation().names(0) == "x");
+  CHECK(best.observation().names(5) == "x[t-1]");
+  CHECK(best.observation().names(14) == "thetadot[t-2]");
+  CHECK(best.observation().units_size() == 15);
+  CHECK(dqn::observation_history(best, net, "best.pb") == 3);
+  // The layout and the network must agree.
+  v1::DqnCheckpoint wrong = best;
+  wrong.mutable_observation()->set_history(2);
+  CHECK_THROWS_AS(dqn::observation_history(wrong, net, "wrong.pb"), base::ConfigError);
+  // eval of best.pb reproduces the score recorded during training (the history reset per episode).
+  dqn::EnvironmentSource envs(whole.config.env);
+  CHECK(dqn::evaluate_policy(net, envs.evaluation(), whole.config.eval).score == Approx(best.score()).epsilon(1e-12));
+
+  dqn::TrainOptions first = whole;
+  first.run_dir = b;
+  first.stop_after_steps = 1300;
+  REQUIRE_FALSE(dqn::train(first).complete);
+  dqn::TrainOptions rest;
+  rest.config = tiny(o);
+  rest.run_dir = b;
+  rest.resume = true;
+  REQUIRE(dqn::train(rest).complete);
+  const auto ca = dqn::read_checkpoint(a / "last.pb"), cb = dqn::read_checkpoint(b / "last.pb");
+  CHECK(ca.network().SerializeAsString() == cb.network().SerializeAsString());
+  CHECK(read_text(a / "inference.csv") == read_text(b / "inference.csv"));
+
+  // Without a history (the default), checkpoints carry no history field: files as before.
+  const fs::path c = fresh_dir("hist-none");
+  dqn::TrainOptions plain;
+  plain.config = tiny({"dqn.total_timesteps=1000"});
+  plain.run_dir = c;
+  REQUIRE(dqn::train(plain).complete);
+  const auto p = dqn::read_checkpoint(c / "best.pb");
+  CHECK(p.observation().history() == 0);
+  CHECK(p.observation().names_size() == 5);
+  CHECK(dqn::network_from_proto(p.network(), "best.pb").input_size() == 5);
+  for (const auto& d : {a, b, c}) fs::remove_all(d);
 }

@@ -1,11 +1,13 @@
 #include "pendulum/dqn/checkpoint.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
+#include "pendulum/sim/state.hpp"
 
 namespace pendulum::dqn {
 
@@ -55,12 +57,26 @@ nn::Mlp network_from_proto(const v1::Network& in, const std::string& source) {
   return net;
 }
 
-void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V) {
+void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V, int history) {
   out->Clear();
-  for (const char* n : {"x", "xdot", "cos_theta", "sin_theta", "thetadot"}) out->add_names(n);
-  for (const char* u : {"m", "m/s", "1", "1", "rad/s"}) out->add_units(u);
+  for (int j = 0; j < history; ++j) {
+    const std::string suffix = j == 0 ? "" : "[t-" + std::to_string(j) + "]";
+    for (const char* n : {"x", "xdot", "cos_theta", "sin_theta", "thetadot"}) out->add_names(n + suffix);
+    for (const char* u : {"m", "m/s", "1", "1", "rad/s"}) out->add_units(u);
+  }
   for (const char* a : {"-U", "0", "+U"}) out->add_actions(a);
   out->set_amplitude_v(amplitude_V);
+  // 1 is left out, so that checkpoints without a history are byte for byte what they were.
+  if (history != 1) out->set_history(history);
+}
+
+int observation_history(const v1::DqnCheckpoint& checkpoint, const nn::Mlp& net, const std::string& source) {
+  const int k = std::max(1, int(checkpoint.observation().history()));
+  if (net.input_size() != k * sim::kObservationSize)
+    throw base::ConfigError(source + ": the network has " + std::to_string(net.input_size()) +
+                            " inputs, its observation layout stacks " + std::to_string(k) + " observation(s) of " +
+                            std::to_string(sim::kObservationSize));
+  return k;
 }
 
 void write_checkpoint(const std::filesystem::path& path, const v1::DqnCheckpoint& checkpoint) {

@@ -48,6 +48,8 @@ DqnConfig read_dqn(ConfigMap m) {
   if (c.net_arch.empty()) m.fail("net_arch", "must list at least one hidden layer size");
   for (int s : c.net_arch)
     if (s <= 0 || s > 4096) m.fail("net_arch", "sizes must be in 1..4096");
+  c.observation_history = m.get<int>("observation_history", c.observation_history);
+  if (c.observation_history < 1 || c.observation_history > 16) m.fail("observation_history", "must be in 1..16");
   try {
     c.init = nn::parse_init(m.get<std::string>("init", "pytorch"));
   } catch (const std::invalid_argument& e) {

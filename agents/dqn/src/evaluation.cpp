@@ -1,5 +1,10 @@
 #include "pendulum/dqn/evaluation.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
+#include "pendulum/base/config.hpp"
+
 namespace pendulum::dqn {
 using env::kEvaluationRole;
 using env::kTrainingRole;
@@ -26,18 +31,48 @@ env::Environment& EnvironmentSource::training(std::int64_t episode) { return mak
 // comparable, and `eval` of best.pb reproduces the score recorded during training.
 env::Environment& EnvironmentSource::evaluation() { return make(evaluation_, kEvaluationRole, 0); }
 
+ObservationHistory::ObservationHistory(int k) : v_(std::size_t(std::max(k, 1)) * sim::kObservationSize) {
+  if (k < 1) throw std::invalid_argument("observation history must be >= 1, not " + std::to_string(k));
+}
+
+int ObservationHistory::of_network(const nn::Mlp& net, const std::string& source) {
+  const int n = net.input_size();
+  if (n <= 0 || n % sim::kObservationSize != 0)
+    throw base::ConfigError(source + ": the network has " + std::to_string(n) + " inputs, not a multiple of the " +
+                            std::to_string(sim::kObservationSize) + " of an observation");
+  return n / sim::kObservationSize;
+}
+
+const float* ObservationHistory::reset(const sim::Observation& o) {
+  for (std::size_t j = 0; j < v_.size(); j += sim::kObservationSize) to_float(o, v_.data() + j);
+  return v_.data();
+}
+
+const float* ObservationHistory::push(const sim::Observation& o) {
+  std::copy_backward(v_.begin(), v_.end() - sim::kObservationSize, v_.end());
+  to_float(o, v_.data());
+  return v_.data();
+}
+
 experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks) {
   nn::Vector a, b;
-  float obs[sim::kObservationSize];
+  ObservationHistory history(ObservationHistory::of_network(net, "evaluate_policy"));
+  bool fresh = true;  // the next observation is an episode's first
+  experiment::EvalHooks h = hooks;
+  h.begin_episode = [&] {
+    fresh = true;
+    if (hooks.begin_episode) hooks.begin_episode();
+  };
   return experiment::evaluate(
       env, protocol, env.task().episode_steps,
       [&](const sim::Observation& o) {
-        to_float(o, obs);
+        const float* obs = fresh ? history.reset(o) : history.push(o);
+        fresh = false;
         return nn::argmax_action(net, obs, a, b);
       },
-      hooks, env.plant().dt());
+      h, env.plant().dt());
 }
 
 }  // namespace pendulum::dqn

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -88,7 +89,7 @@ TrainResult train(const TrainOptions& opt) {
     ck.set_format_version(kCheckpointFormatVersion);
     ck.set_kind(kind);
     ck.set_config_yaml(rc.yaml);
-    fill_observation_layout(ck.mutable_observation(), amplitude);
+    fill_observation_layout(ck.mutable_observation(), amplitude, c.observation_history);
     network_to_proto(state.learner.online(), ck.mutable_network());
     ck.set_train_step(k.total_steps);
     ck.set_score(score);
@@ -137,17 +138,19 @@ TrainResult train(const TrainOptions& opt) {
   std::int64_t last_checkpoint = k.total_steps;
   std::int64_t pending_evaluation = -1;  // a daemon is one plant: evaluate at the episode's end
   bool stopped = false;
-  float obs[sim::kObservationSize], next_obs[sim::kObservationSize];
+  ObservationHistory history(c.observation_history);
+  std::vector<float> obs_v(std::size_t(history.size())), next_v(obs_v.size());
+  float *obs = obs_v.data(), *next_obs = next_v.data();
   while (!dqn.done() && !reached) {
     env::Environment& env = envs.training(k.episodes);
-    to_float(env.reset(), obs);
+    std::copy_n(history.reset(env.reset()), history.size(), obs);
     double episode_return = 0.0, epsilon = dqn.epsilon();
     int episode_length = 0;
     for (;;) {
       epsilon = dqn.epsilon();
       const int action = dqn.act(obs);
       const sim::Transition tr = env.step(action);
-      to_float(tr.observation, next_obs);
+      std::copy_n(history.push(tr.observation), history.size(), next_obs);
       dqn.step(obs, action, float(tr.reward), next_obs, tr.terminated, tr.truncated);
       ++episode_length;
       episode_return += tr.reward;
@@ -157,7 +160,7 @@ TrainResult train(const TrainOptions& opt) {
         else
           pending_evaluation = k.total_steps;
       }
-      std::copy(next_obs, next_obs + sim::kObservationSize, obs);
+      std::copy_n(next_obs, history.size(), obs);
       if (tr.terminated || tr.truncated || dqn.done() || reached) break;
       // A real-time plant does not wait for the episode's end to stop (and is left at 0 V).
       if (!env.capabilities().lockstep && opt.interrupt && opt.interrupt->load()) {

@@ -99,6 +99,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
              const std::string& trajectory, bool json, const Common& common) {
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
+  dqn::observation_history(ck, net, checkpoint);  // the layout and the network agree
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn eval", fs::path(checkpoint).parent_path());
   experiment::EvalProtocol protocol = rc.eval;
@@ -137,12 +138,16 @@ int cmd_robustness(const std::string& checkpoint, const std::string& config, con
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   nn::Vector a, b;
-  float obs[sim::kObservationSize];
-  const auto results = experiment::evaluate_grid(experiment::load_robustness_grid(grid), rc.env, rc.eval,
-                                                 [&](const sim::Observation& o) {
-                                                   dqn::to_float(o, obs);
-                                                   return nn::argmax_action(net, obs, a, b);
-                                                 });
+  dqn::ObservationHistory history(dqn::observation_history(ck, net, checkpoint));
+  bool fresh = true;  // the next observation is an episode's first
+  const auto results = experiment::evaluate_grid(
+      experiment::load_robustness_grid(grid), rc.env, rc.eval,
+      [&](const sim::Observation& o) {
+        const float* obs = fresh ? history.reset(o) : history.push(o);
+        fresh = false;
+        return nn::argmax_action(net, obs, a, b);
+      },
+      [&] { fresh = true; });
   if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
   experiment::write_robustness_report(out, results, label);
   fmt::print("{}", experiment::robustness_markdown(results, label));
@@ -156,16 +161,17 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
+  dqn::ObservationHistory history(dqn::observation_history(ck, net, checkpoint));
   auto env = env::make_environment(rc.env);
   nn::Vector a, b;
-  float obs[sim::kObservationSize];
+  const float* obs = nullptr;
   std::vector<double> inference_us, period_ms, returns;
   std::vector<int> lengths;
   using clock = std::chrono::steady_clock;
   bool in_episode = false;
   try {
     for (int e = 0; e < episodes && !g_interrupt.load(); ++e) {
-      dqn::to_float(env->reset(), obs);
+      obs = history.reset(env->reset());
       in_episode = true;
       double total = 0.0;
       int length = 0;
@@ -181,7 +187,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
         last = t2;
         total += tr.reward;
         ++length;
-        dqn::to_float(tr.observation, obs);
+        obs = history.push(tr.observation);
         if (tr.terminated || tr.truncated) break;
       }
       in_episode = false;

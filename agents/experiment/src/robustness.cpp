@@ -92,7 +92,8 @@ std::vector<PlantCase> RobustnessGrid::cases() const {
 }
 
 std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
-                                      const EvalProtocol& protocol, const Policy& policy) {
+                                      const EvalProtocol& protocol, const Policy& policy,
+                                      const std::function<void()>& begin_episode) {
   if (!nominal.in_process())
     throw std::invalid_argument("the robustness grid changes the plant, so it runs on the in-process twin "
                                 "only (env.endpoint: local), not on '" + nominal.endpoint + "'");
@@ -115,7 +116,9 @@ std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::Env
     if (c.start_x) p.start_x = *c.start_x;
     sim::validate(spec.parameters);
     auto env = env::make_environment(spec);
-    CaseResult r{c, evaluate(*env, p, spec.task.episode_steps, policy), 0.0, 0};
+    EvalHooks hooks;
+    hooks.begin_episode = begin_episode;
+    CaseResult r{c, evaluate(*env, p, spec.task.episode_steps, policy, hooks), 0.0, 0};
     r.min_return = r.result.episodes.empty() ? NAN : r.result.episodes.front().normalised_return;
     for (const auto& e : r.result.episodes) {
       r.min_return = std::min(r.min_return, e.normalised_return);

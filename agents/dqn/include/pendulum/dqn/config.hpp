@@ -19,7 +19,10 @@ namespace pendulum::dqn {
 enum class TrainFrequencyUnit { step, episode };
 
 struct DqnConfig {
-  std::vector<int> net_arch{256, 256};      // hidden layers; input 5 and output 3 are the task's
+  std::vector<int> net_arch{256, 256};      // hidden layers; input 5 x observation_history, output 3
+  // The network's input: the last k observations, newest first (k = 1: the current one only, the
+  // paper's); at an episode's start the first observation fills all k. Recorded in checkpoints.
+  int observation_history = 1;
   nn::Init init = nn::Init::pytorch;
   double learning_rate = 3e-4;
   double gamma = 0.995;

@@ -3,6 +3,8 @@
 // and its greedy policy under the evaluation protocol of docs/evaluation.md.
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "pendulum/env/make_environment.hpp"
 #include "pendulum/experiment/protocol.hpp"
@@ -33,7 +35,25 @@ inline void to_float(const sim::Observation& o, float* out) {
   for (int i = 0; i < sim::kObservationSize; ++i) out[i] = float(o[i]);
 }
 
-// The protocol's greedy episodes of `net` (argmax over its Q-values).
+// The network's input: the last k observations, newest first (dqn.observation_history, the
+// checkpoint's observation.history); reset() fills all k with an episode's first observation.
+// With k = 1 it is to_float of the current observation.
+class ObservationHistory {
+ public:
+  explicit ObservationHistory(int k);
+  // k from a network's input size (a multiple of the observation's); throws otherwise.
+  static int of_network(const nn::Mlp& net, const std::string& source);
+  const float* reset(const sim::Observation& o);
+  const float* push(const sim::Observation& o);
+  const float* data() const { return v_.data(); }
+  int size() const { return int(v_.size()); }
+
+ private:
+  std::vector<float> v_;
+};
+
+// The protocol's greedy episodes of `net` (argmax over its Q-values); the network's input size
+// says how many observations it stacks (ObservationHistory).
 experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks = {});

@@ -55,8 +55,10 @@ using Policy = std::function<int(const sim::Observation&)>;
 // Every case of `grid` with `policy`: the configured plant `nominal` changed as the case says,
 // the protocol's episodes, each case on a fresh twin seeded as the agents' evaluations are. Only
 // in-process twins (a daemon's plant cannot be changed from here); throws otherwise.
+// `begin_episode` (if set) runs before every episode (a policy with memory resets it).
 std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
-                                      const EvalProtocol& protocol, const Policy& policy);
+                                      const EvalProtocol& protocol, const Policy& policy,
+                                      const std::function<void()>& begin_episode = {});
 
 // robustness.csv (group,plant,score,min_return,short_episodes,episodes) and a Markdown table.
 std::string robustness_csv(const std::vector<CaseResult>& results);
