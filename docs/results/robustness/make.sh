@@ -22,10 +22,46 @@ train fast-randomized30-300k --config config/dqn-randomized.yaml --set dqn.total
 train paper-nominal --config config/dqn-paper.yaml
 train paper-randomized --config config/dqn-paper.yaml --set dqn.threads=1 --set 'model.randomize.factor=[0.8,1.2]' \
   --set 'model.randomize.action_delay_s=[0,0.02]' --set 'model.randomize.measurement_noise_sigma_theta=[0,0.0175]'
+# Diagnostics: specialists trained on one mismatched plant (their "nominal" plant is that one).
+train fast-omega08-fixed --config config/dqn-fast.yaml --set dqn.total_timesteps=100000 --set dqn.threads=1 \
+  --set model.omega=3.905322456951239
+train fast-noise175-fixed --config config/dqn-fast.yaml --set dqn.total_timesteps=150000 --set dqn.threads=1 \
+  --set task.measurement_noise_sigma_theta=0.0175
+train fast-noise175-hist4-fixed --config config/dqn-fast.yaml --set dqn.total_timesteps=150000 --set dqn.threads=1 \
+  --set task.measurement_noise_sigma_theta=0.0175 --set dqn.observation_history=4
+# Levers: omega drawn from a wider range than the test's, and the last 4 observations as input.
+train fast-rand-omega35-300k --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1 \
+  --set 'model.randomize.omega=[0.65,1.35]'
+train fast-rand-omega35-hist4-300k --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 \
+  --set dqn.threads=1 --set 'model.randomize.omega=[0.65,1.35]' --set dqn.observation_history=4
+# The same with omega x[0.7, 1.3], trained in 20 000-step chunks (resume is exact: the run is the
+# uninterrupted one) keeping last.pb of every chunk; the policy scored is the snapshot chosen on
+# validation-grid.yaml (plants disjoint from the test grid), not the best on the nominal plant.
+snapshots() {  # name, total, chunk, then the train arguments
+  local name=$1 total=$2 chunk=$3; shift 3
+  local d=$runs/$name step
+  mkdir -p "$d.snap"
+  if [ ! -f "$d/last.pb" ]; then nice -n 10 "$dqn" train --run-dir "$d" --stop-after-steps "$chunk" "$@" \
+      --set dqn.total_timesteps="$total" > /dev/null; fi
+  while :; do
+    step=$(/usr/bin/python3 scripts/dqn_checkpoint.py "$d/last.pb" | sed -E 's/.*train step ([0-9]+).*/\1/')
+    cp "$d/last.pb" "$d.snap/step$step.pb"
+    [ -f "$d/summary.json" ] && break
+    nice -n 10 "$dqn" train --resume "$d" --stop-after-steps $((step + chunk)) > /dev/null
+  done
+}
+snapshots fast-rand-omega30-hist4-300k 300000 20000 --config config/dqn-randomized.yaml --set dqn.threads=1 \
+  --set 'model.randomize.omega=[0.7,1.3]' --set dqn.observation_history=4
+chosen=$(/usr/bin/python3 $out/select_snapshot.py --dqn "$dqn" --grid $out/validation-grid.yaml \
+  $(ls "$runs"/fast-rand-omega30-hist4-300k.snap/step*.pb | sort -V) | tail -n 1)
+cp "$chosen" "$runs/fast-rand-omega30-hist4-300k/chosen.pb"
 
-names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal paper-randomized)
+names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal paper-randomized
+  fast-omega08-fixed fast-noise175-fixed fast-noise175-hist4-fixed fast-rand-omega35-300k fast-rand-omega35-hist4-300k
+  fast-rand-omega30-hist4-300k)
 for n in "${names[@]}"; do
-  "$dqn" robustness --checkpoint "$runs/$n/best.pb" --out "$runs/$n/robustness" --label "$n" > /dev/null
+  ck="$runs/$n/best.pb"; [ -f "$runs/$n/chosen.pb" ] && ck="$runs/$n/chosen.pb"
+  "$dqn" robustness --checkpoint "$ck" --out "$runs/$n/robustness" --label "$n" > /dev/null
   mkdir -p "$out/$n"
   cp "$runs/$n/summary.json" "$runs/$n/config.yaml" "$runs/$n/robustness/robustness.csv" "$out/$n/"
 done
@@ -36,4 +72,7 @@ done
   --run "randomised ±30 % (300k)=$runs/fast-randomized30-300k/robustness" \
   --run "nominal, paper preset=$runs/paper-nominal/robustness" \
   --run "randomised, paper preset=$runs/paper-randomized/robustness" \
+  --run "randomised, ω ±35 % (300k)=$runs/fast-rand-omega35-300k/robustness" \
+  --run "randomised, ω ±35 %, history 4 (300k)=$runs/fast-rand-omega35-hist4-300k/robustness" \
+  --run "randomised, ω ±30 %, history 4, chosen on validation=$runs/fast-rand-omega30-hist4-300k/robustness" \
   --out "$out/robustness.png" --table "$out/robustness.md" --csv "$out/robustness.csv" --target 0.85
