@@ -29,6 +29,11 @@ train fast-noise175-fixed --config config/dqn-fast.yaml --set dqn.total_timestep
   --set task.measurement_noise_sigma_theta=0.0175
 train fast-noise175-hist4-fixed --config config/dqn-fast.yaml --set dqn.total_timesteps=150000 --set dqn.threads=1 \
   --set task.measurement_noise_sigma_theta=0.0175 --set dqn.observation_history=4
+# The noise-trained history run's best.pb at step 75 000 (the finished run's best.pb is a later
+# one): the same run stopped just after that evaluation (training is deterministic).
+[ -f "$runs/fast-noise175-hist4-fixed-75k/best.pb" ] || nice -n 10 "$dqn" train --config config/dqn-fast.yaml \
+  --run-dir "$runs/fast-noise175-hist4-fixed-75k" --set dqn.total_timesteps=150000 --set dqn.threads=1 \
+  --set task.measurement_noise_sigma_theta=0.0175 --set dqn.observation_history=4 --stop-after-steps 75001
 # Levers: omega drawn from a wider range than the test's, and the last 4 observations as input.
 train fast-rand-omega35-300k --config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1 \
   --set 'model.randomize.omega=[0.65,1.35]'
@@ -56,14 +61,28 @@ chosen=$(/usr/bin/python3 $out/select_snapshot.py --dqn "$dqn" --grid $out/valid
   $(ls "$runs"/fast-rand-omega30-hist4-300k.snap/step*.pb | sort -V) | tail -n 1)
 cp "$chosen" "$runs/fast-rand-omega30-hist4-300k/chosen.pb"
 
-names=(fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal paper-randomized
-  fast-omega08-fixed fast-noise175-fixed fast-noise175-hist4-fixed fast-rand-omega35-300k fast-rand-omega35-hist4-300k
-  fast-rand-omega30-hist4-300k)
-for n in "${names[@]}"; do
-  ck="$runs/$n/best.pb"; [ -f "$runs/$n/chosen.pb" ] && ck="$runs/$n/chosen.pb"
-  "$dqn" robustness --checkpoint "$ck" --out "$runs/$n/robustness" --label "$n" > /dev/null
+snapshots fast-noise175-omega30-hist4 150000 15000 --config config/dqn-fast.yaml --set dqn.threads=1 \
+  --set task.measurement_noise_sigma_theta=0.0175 --set dqn.observation_history=4 --set 'model.randomize.omega=[0.7,1.3]'
+chosen=$(/usr/bin/python3 $out/select_snapshot.py --dqn "$dqn" --grid $out/validation-grid.yaml \
+  --set task.measurement_noise_sigma_theta=0 $(ls "$runs"/fast-noise175-omega30-hist4.snap/step*.pb | sort -V) | tail -n 1)
+cp "$chosen" "$runs/fast-noise175-omega30-hist4/chosen.pb"
+mkdir -p "$out/fast-noise175-hist4-fixed-75k"
+cp "$runs/fast-noise175-hist4-fixed-75k/best.pb" "$out/fast-noise175-hist4-fixed-75k/best.pb"
+
+grid() {  # name, then robustness arguments (the runs trained with noise are scored on the clean plant)
+  local n=$1; shift
+  local ck="$runs/$n/best.pb"; [ -f "$runs/$n/chosen.pb" ] && ck="$runs/$n/chosen.pb"
+  "$dqn" robustness --checkpoint "$ck" --out "$runs/$n/robustness" --label "$n" "$@" > /dev/null
   mkdir -p "$out/$n"
-  cp "$runs/$n/summary.json" "$runs/$n/config.yaml" "$runs/$n/robustness/robustness.csv" "$out/$n/"
+  cp "$runs/$n/config.yaml" "$runs/$n/robustness/robustness.csv" "$out/$n/"
+  if [ -f "$runs/$n/summary.json" ]; then cp "$runs/$n/summary.json" "$out/$n/"; fi
+}
+for n in fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal \
+    paper-randomized fast-omega08-fixed fast-rand-omega35-300k fast-rand-omega35-hist4-300k fast-rand-omega30-hist4-300k; do
+  grid $n
+done
+for n in fast-noise175-fixed fast-noise175-hist4-fixed fast-noise175-hist4-fixed-75k fast-noise175-omega30-hist4; do
+  grid $n --set task.measurement_noise_sigma_theta=0
 done
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
@@ -75,4 +94,8 @@ done
   --run "randomised, ω ±35 % (300k)=$runs/fast-rand-omega35-300k/robustness" \
   --run "randomised, ω ±35 %, history 4 (300k)=$runs/fast-rand-omega35-hist4-300k/robustness" \
   --run "randomised, ω ±30 %, history 4, chosen on validation=$runs/fast-rand-omega30-hist4-300k/robustness" \
+  --run "noise-trained (150k)=$runs/fast-noise175-fixed/robustness" \
+  --run "noise-trained, history 4 (150k)=$runs/fast-noise175-hist4-fixed/robustness" \
+  --run "noise-trained, history 4 (step 75k)=$runs/fast-noise175-hist4-fixed-75k/robustness" \
+  --run "noise-trained, history 4, ω ±30 %, chosen on validation=$runs/fast-noise175-omega30-hist4/robustness" \
   --out "$out/robustness.png" --table "$out/robustness.md" --csv "$out/robustness.csv" --target 0.85

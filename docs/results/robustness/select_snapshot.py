@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Choose a checkpoint by its robustness on a validation grid, not by its nominal score.
 
-    select_snapshot.py --dqn build/bin/pendulum-dqn --grid validation-grid.yaml SNAPSHOT.pb... [--target 0.85]
+    select_snapshot.py --dqn build/bin/pendulum-dqn --grid validation-grid.yaml SNAPSHOT.pb... [--target 0.85] [--set K=V]
 
 Runs `pendulum-dqn robustness --grid GRID` on every snapshot (into SNAPSHOT-validation/), prints
 one line per snapshot (nominal score, worst mismatched plant, mean, plants below --target) and,
@@ -20,12 +20,14 @@ def main():
     ap.add_argument("--dqn", required=True, help="the pendulum-dqn program")
     ap.add_argument("--grid", required=True, help="the validation grid (a --grid YAML)")
     ap.add_argument("--target", type=float, default=0.85)
+    ap.add_argument("--set", action="append", default=[], help="a configuration override for the grid (repeat)")
     ap.add_argument("snapshots", nargs="+", help="checkpoints (best.pb / last.pb files)")
     a = ap.parse_args()
     results = []
     for pb in a.snapshots:
         out = os.path.splitext(pb)[0] + "-validation"
-        p = subprocess.run([a.dqn, "robustness", "--checkpoint", pb, "--grid", a.grid, "--out", out],
+        p = subprocess.run([a.dqn, "robustness", "--checkpoint", pb, "--grid", a.grid, "--out", out]
+                           + [x for kv in a.set for x in ("--set", kv)],
                            capture_output=True, text=True)
         if p.returncode:
             sys.exit(f"{pb}: {p.stderr.strip()}")
