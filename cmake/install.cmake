@@ -47,7 +47,10 @@ function(pendulum_sdk_target target include_dir export_name)
   set_property(TARGET ${target} PROPERTY INTERFACE_INCLUDE_DIRECTORIES
                "$<BUILD_INTERFACE:${include_dir}>;$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
   set_property(TARGET ${target} PROPERTY EXPORT_NAME ${export_name})
-  install(DIRECTORY ${include_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+  # The headers only: FILES_MATCHING still creates every folder it walks, so CMake's own folders of
+  # a build folder (proto/'s generated headers) are excluded, or they would be installed empty.
+  install(DIRECTORY ${include_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h" PATTERN "CMakeFiles" EXCLUDE)
 endfunction()
 list(GET _pendulum_sdk_targets 0 _sim)
 list(GET _pendulum_sdk_targets 1 _base)

@@ -24,6 +24,9 @@ a = ap.parse_args()
 sys.path.insert(0, os.path.join(a.source, "tests", "python"))
 from daemon import Daemon  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 failures = []
 root = a.source
 cfg = lambda *p: os.path.join(root, *p)  # noqa: E731
@@ -38,7 +41,7 @@ def check(cond, what):
         failures.append(what)
 
 
-def run(binary, *args, expect, contains=(), absent=(), first=None, timeout=120):
+def run(binary, *args, expect, contains=(), absent=(), first=None, timeout=120 * TIME_SCALE):
     """`first`: what the first line of the output must begin with (the message a user reads)."""
     p = subprocess.run([binary, *args], capture_output=True, text=True, timeout=timeout)
     text = p.stdout + p.stderr
@@ -217,12 +220,12 @@ check(" rad " not in p.stdout, "pendulum-baseline: no start angle in radians")
 qlong = work("qlong")
 proc = subprocess.Popen([a.qlearn, "train", "--config", q10, "--run-dir", qlong, "--set", "qlearning.episodes=1e9",
                          "--set", "qlearning.total_steps=0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-deadline = time.monotonic() + 60
+deadline = time.monotonic() + 60 * TIME_SCALE
 while not os.path.exists(os.path.join(qlong, "train.log")) and time.monotonic() < deadline:
     time.sleep(0.05)
 time.sleep(0.5)
 proc.send_signal(signal.SIGINT)
-out, err = proc.communicate(timeout=120)
+out, err = proc.communicate(timeout=120 * TIME_SCALE)
 check(proc.returncode == 130, f"pendulum-qlearn train: Ctrl-C gives 130 (got {proc.returncode}: {err[-300:]})")
 
 # ---- The daemon: localhost accepted; BUSY names the holder and says one may observe.
@@ -233,7 +236,7 @@ if a.lli:
         holder = subprocess.Popen([a.dqn, "train", "--config", tiny, "--run-dir", holder_dir, "--env", daemon.control,
                                    "--set", "dqn.total_timesteps=100000000", "--set", "eval.every_steps=0"],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 60 * TIME_SCALE
         learning = os.path.join(holder_dir, "learning.csv")
         while time.monotonic() < deadline and not (os.path.exists(learning) and open(learning).read().count("\n") > 2):
             time.sleep(0.05)
@@ -242,7 +245,7 @@ if a.lli:
         run(a.baseline, "eval", "--config", cfg("config", "baseline.yaml"), "--env", daemon.control, expect=1,
             contains=["held by 'pendulum-dqn train holder-run'"])
         holder.send_signal(signal.SIGINT)
-        holder.communicate(timeout=120)
+        holder.communicate(timeout=120 * TIME_SCALE)
         check(holder.returncode == 130, f"the lease holder stops with 130 (got {holder.returncode})")
     # pendulum-sysid run: Ctrl-C ends the experiment at its next period, 130, the lease released.
     if a.sysid:
@@ -252,13 +255,13 @@ if a.lli:
                                      "--experiments", "swing", "--swing-seconds", "1e6"],
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             swing = os.path.join(out_dir, "swing.csv")
-            deadline = time.monotonic() + 60
+            deadline = time.monotonic() + 60 * TIME_SCALE
             while not os.path.exists(swing) and time.monotonic() < deadline and proc.poll() is None:
                 time.sleep(0.05)
             time.sleep(0.5)
             proc.send_signal(signal.SIGINT)
             try:
-                out, err = proc.communicate(timeout=20)
+                out, err = proc.communicate(timeout=20 * TIME_SCALE)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 out, err = proc.communicate()
@@ -272,7 +275,7 @@ if a.lli:
     d = subprocess.Popen([a.lli, "--config", cfg("config", "lli-sim.yaml"), "--control", f"tcp://localhost:{port}",
                           "--telemetry", "tcp://localhost:*", "--ready-file", ready, "--log-level", "warn"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 30 * TIME_SCALE
     while not os.path.exists(ready) and d.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
     check(os.path.exists(ready) and f"127.0.0.1:{port}" in open(ready).read(),
@@ -281,7 +284,7 @@ if a.lli:
         run(a.dqn, "eval", "--checkpoint", os.path.join(done, "last.pb"), "--env", f"tcp://localhost:{port}",
             "--theta0-deg", "10", expect=0, contains=["score"])
     d.send_signal(signal.SIGTERM)
-    d.communicate(timeout=30)
+    d.communicate(timeout=30 * TIME_SCALE)
     check(d.returncode == 0, f"pendulum-lli: SIGTERM is its normal stop, 0 (got {d.returncode})")
 
 # ---- --version names the program, the version and the commit it was built from (one of the

@@ -5,10 +5,14 @@ text ends with one "Example: <program> ..." line; and it mentions every option t
 commands (code blocks and inline code) use with that program and subcommand."""
 import argparse
 import collections
+import os
 import pathlib
 import re
 import subprocess
 import sys
+
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
 
 ap = argparse.ArgumentParser()
 for name in ("dqn", "qlearn", "baseline", "sim", "lli", "sysid", "safe-pins"):
@@ -69,7 +73,7 @@ helps = {}
 for prog, binary in binaries.items():
     for sub in ["", *SUBCOMMANDS[prog]]:
         args = [binary, *([sub] if sub else []), "--help"]
-        p = subprocess.run(args, capture_output=True, text=True, timeout=30)
+        p = subprocess.run(args, capture_output=True, text=True, timeout=30 * TIME_SCALE)
         what = f"{prog}{' ' + sub if sub else ''} --help"
         check(p.returncode == 0, f"{what}: exit 0")
         text = p.stdout
@@ -111,7 +115,7 @@ for preset in ("dqn-paper.yaml", "dqn-fast.yaml"):
 
 # The Python tool's --help is whole (argparse; no sentence cut short).
 p = subprocess.run(["/usr/bin/python3", str(root / "scripts" / "dqn_checkpoint.py"), "--help"], capture_output=True,
-                   text=True, timeout=60)
+                   text=True, timeout=60 * TIME_SCALE)
 check(p.returncode == 0 and "Example:" in p.stdout and p.stdout.rstrip().endswith((".", ")")),
       "scripts/dqn_checkpoint.py --help: whole, with an example")
 

@@ -6,6 +6,9 @@ import shutil
 import subprocess
 import sys
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 dqn = sys.argv[1]
 if shutil.which("taskset") is None:
     print("SKIP: taskset (util-linux) is not installed")
@@ -14,7 +17,7 @@ if shutil.which("taskset") is None:
 
 def bench(cpus: str) -> dict:
     p = subprocess.run(["taskset", "-c", cpus, dqn, "bench", "--seconds", "0.05", "--batch", "1024"],
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=300 * TIME_SCALE)
     if p.returncode != 0:
         sys.exit(f"bench under taskset -c {cpus} exited {p.returncode}: {p.stderr}")
     return json.loads(p.stdout)

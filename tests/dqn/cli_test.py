@@ -10,6 +10,9 @@ import shutil
 import subprocess
 import sys
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--bin", required=True)
 ap.add_argument("--source", required=True)
@@ -27,7 +30,7 @@ def check(cond, what):
 
 
 def run(*args, expect=0):
-    p = subprocess.run([a.bin, *args], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([a.bin, *args], capture_output=True, text=True, timeout=120 * TIME_SCALE)
     if p.returncode != expect:
         print(p.stdout, p.stderr, file=sys.stderr)
     check(p.returncode == expect, f"exit {expect}: pendulum-dqn {' '.join(args)}")

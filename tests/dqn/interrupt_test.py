@@ -18,6 +18,9 @@ import time
 from daemon import Daemon  # tests/python and the generated pendulum/v1 on PYTHONPATH (CMakeLists.txt)
 from pendulum.v1 import dqn_checkpoint_pb2
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--dqn", required=True)
 ap.add_argument("--lli", required=True)
@@ -60,13 +63,13 @@ def train(endpoint, args, interrupt_after=None):
     p = subprocess.Popen([a.dqn, "train", *args, "--env", endpoint], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     if interrupt_after is not None:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 30 * TIME_SCALE
         while not catches_sigint(p.pid) and p.poll() is None and time.monotonic() < deadline:
             time.sleep(0.0005)
         time.sleep(interrupt_after)
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=300)
+    out, err = p.communicate(timeout=300 * TIME_SCALE)
     return p.returncode, out, err
 
 

@@ -14,6 +14,7 @@
 #include "pendulum/dqn/replay_buffer.hpp"
 #include "pendulum/nn/kernel.hpp"
 #include "pendulum/nn/mlp.hpp"
+#include "../emulation.hpp"
 
 using namespace pendulum;
 using nn::Kernel;
@@ -118,6 +119,10 @@ TEST_CASE("nn: fused forward and backward equal the reference for every layer sh
 }
 
 TEST_CASE("nn: a short run of DQN updates follows the same path with every kernel") {
+  // Under an emulator (qemu, ten times slower) 100 updates instead of 300 and the determinism
+  // re-run for one kernel only: the full run took more than 1200 s there. Same checks otherwise.
+  const bool short_run = pendulum::testing::emulated();
+  const int updates = short_run ? 100 : 300;
   dqn::ReplayBuffer buffer(4000, 5);
   std::mt19937_64 fill(5);
   std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -138,7 +143,7 @@ TEST_CASE("nn: a short run of DQN updates follows the same path with every kerne
     std::mt19937_64 rng(4);
     std::vector<std::int32_t> idx(lc.batch_size);
     std::vector<float> losses;
-    for (int s = 0; s < 300; ++s) {
+    for (int s = 0; s < updates; ++s) {
       buffer.sample(rng, idx.data(), lc.batch_size);
       losses.push_back(learner.update(buffer, idx.data()).loss);
       if ((s + 1) % 100 == 0) learner.update_target(1.0);
@@ -171,11 +176,12 @@ TEST_CASE("nn: a short run of DQN updates follows the same path with every kerne
         (s < 50 ? early : late) = std::max(s < 50 ? early : late, gap);
       }
       const double q_gap = relative_gap(q_ref.data(), q.data(), q.size());
-      WARN("relative loss gap, first 50 steps " << early << ", steps 50-300 " << late << "; Q on 64 states " << q_gap);
+      WARN("relative loss gap, first 50 steps " << early << ", steps 50-" << updates << " " << late << "; Q on 64 states " << q_gap);
       CHECK(early < 1e-3);
       CHECK(late < 5e-2);
       CHECK(q_gap < 0.12);
       // Deterministic for a given kernel and thread count (what exact resume relies on).
+      if (short_run && !(k == compared.back() && threads == 2)) continue;
       const auto [loss2, params2, q2] = train(k, threads);
       CHECK(loss2 == loss);
       CHECK(params2 == params);

@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "../emulation.hpp"
+
 namespace pendulum::lli::testing {
 
 class DaemonProcess {
@@ -47,7 +49,7 @@ class DaemonProcess {
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    const auto deadline = std::chrono::steady_clock::now() + pendulum::testing::scaled(std::chrono::seconds(20));
     while (!std::filesystem::exists(ready_)) {
       if (!running()) throw std::runtime_error("pendulum-lli exited during start-up");
       if (std::chrono::steady_clock::now() > deadline)
@@ -82,7 +84,7 @@ class DaemonProcess {
   int stop() {
     if (running()) {
       ::kill(pid_, SIGTERM);
-      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      const auto deadline = std::chrono::steady_clock::now() + pendulum::testing::scaled(std::chrono::seconds(10));
       while (running() && std::chrono::steady_clock::now() < deadline)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
       if (running()) {

@@ -31,8 +31,14 @@ echo "== dpkg-deb -c"
 dpkg-deb -c "$deb" | tee "$work/contents.txt"
 awk '{print $6}' "$work/contents.txt" | sed 's|^\./||; s|/$||' | grep -v '^$' > "$work/paths.txt"
 # Only the package's own paths: /usr/{bin,lib/...,share/...} and /etc/pendulum.
-bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|usr/share/lintian(/overrides(/pendulum)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
+bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/include(/pendulum(/[A-Za-z0-9_./-]*\.(h|hpp))?)?|usr/include/pendulum/[a-z0-9_]+(/[a-z0-9_]+)*|usr/lib/[a-z0-9_]+-linux-gnu(/libpendulum_[a-z]+\.a|/cmake(/pendulum(/pendulum[A-Za-z-]*\.cmake)?)?)?|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|usr/share/lintian(/overrides(/pendulum)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
 [ -z "$bad" ] || fail "paths outside the package's own: $bad"
+# No empty folders and nothing of CMake's build folders (an install(DIRECTORY) of a build folder
+# brings both, e.g. usr/include/CMakeFiles/...).
+! grep -q 'CMakeFiles' "$work/paths.txt" || fail "CMake's build folders in the package: $(grep CMakeFiles "$work/paths.txt" | head -n 5)"
+empty="$(awk '$1 ~ /^d/ {print $6}' "$work/contents.txt" | sed 's|^\./||; s|/$||' | grep -v '^$' | while read -r d; do
+  grep -q "^$d/" "$work/paths.txt" || echo "$d"; done)"
+[ -z "$empty" ] || fail "empty folders in the package: $empty"
 for f in usr/bin/pendulum-lli usr/bin/pendulum-lli-safe-pins usr/lib/systemd/system/pendulum-lli.service \
          usr/lib/udev/rules.d/60-pendulum-gpio.rules etc/pendulum/lli-rig.yaml usr/share/doc/pendulum/copyright; do
   grep -qx "$f" "$work/paths.txt" || fail "$f not in the package"

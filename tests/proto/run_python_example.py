@@ -11,6 +11,9 @@ import subprocess
 import sys
 import time
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 daemon_bin, config, example, workdir = sys.argv[1:5]
 os.makedirs(workdir, exist_ok=True)
 ready = os.path.join(workdir, f"ready-{os.getpid()}")
@@ -20,7 +23,7 @@ daemon = subprocess.Popen([daemon_bin, "--config", config, "--control", "tcp://1
                            "--telemetry", "tcp://127.0.0.1:*", "--ready-file", ready,
                            "--log-level", "warn"])
 try:
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 20 * TIME_SCALE
     while not os.path.exists(ready):
         assert daemon.poll() is None, "pendulum-lli exited during start-up"
         assert time.monotonic() < deadline, "pendulum-lli did not become ready"
@@ -29,7 +32,7 @@ try:
     control = endpoints["control_endpoint"]
 
     out = subprocess.run([sys.executable, example, "--endpoint", control], capture_output=True,
-                         text=True, timeout=120)
+                         text=True, timeout=120 * TIME_SCALE)
     print(out.stdout, out.stderr)
     assert out.returncode == 0, f"example exited with {out.returncode}"
     m = re.search(r"normalised return: (-?[0-9.]+)", out.stdout)
@@ -62,5 +65,5 @@ try:
 finally:
     if daemon.poll() is None:
         daemon.send_signal(signal.SIGTERM)
-    code = daemon.wait(timeout=20)
+    code = daemon.wait(timeout=20 * TIME_SCALE)
 assert code == 0, f"pendulum-lli exited with {code} after SIGTERM"

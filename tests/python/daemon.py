@@ -5,6 +5,9 @@ import subprocess
 import tempfile
 import time
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 
 class Daemon:
     """pendulum-lli on free loopback ports; `control` and `telemetry` are its endpoints."""
@@ -17,13 +20,13 @@ class Daemon:
         for s in sets:
             args += ["--set", s]
         self.process = subprocess.Popen(args, stderr=stderr)
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 30 * TIME_SCALE
         while not os.path.exists(ready):
             if self.process.poll() is not None:
                 raise RuntimeError(f"pendulum-lli exited with {self.process.returncode} during start-up")
             if time.monotonic() > deadline:
                 self.stop()
-                raise RuntimeError("pendulum-lli did not become ready within 30 s")
+                raise RuntimeError(f"pendulum-lli did not become ready within {30 * TIME_SCALE:g} s")
             time.sleep(0.01)
         endpoints = dict(line.strip().split("=", 1) for line in open(ready) if "=" in line)
         self.control = endpoints["control_endpoint"]
@@ -34,7 +37,7 @@ class Daemon:
         if self.process.poll() is None:
             self.process.send_signal(signal.SIGTERM)
         try:
-            return self.process.wait(timeout=20)
+            return self.process.wait(timeout=20 * TIME_SCALE)
         except subprocess.TimeoutExpired:
             self.process.kill()
             return self.process.wait()

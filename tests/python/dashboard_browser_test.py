@@ -30,6 +30,9 @@ from daemon import Daemon  # noqa: E402
 
 import pendulum_lli as lli  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 SKIP = 77
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -82,7 +85,7 @@ class Dashboard:
     def stop(self):
         if self.process.poll() is None:
             self.process.terminate()
-        return self.process.wait(timeout=20)
+        return self.process.wait(timeout=20 * TIME_SCALE)
 
 
 class Telemetry(threading.Thread):
@@ -235,7 +238,7 @@ def live_part(args, driver):
                 assert count_color(driver, canvas, grey) > 20, f"{canvas}: no authors' curve drawn"
             print(f"curves: {first} then {later} (episodes, evaluations) while training")
             assert int(text(driver, "stat-ticks")) > ticks0, "the daemon statistics do not update"
-            train.wait(timeout=600)
+            train.wait(timeout=600 * TIME_SCALE)
             time.sleep(1.5)
             if args.screenshot:
                 driver.save_screenshot(args.screenshot)
@@ -245,9 +248,9 @@ def live_part(args, driver):
             telemetry.stop.set()
             if train is not None and train.poll() is None:
                 train.terminate()
-                train.wait(timeout=30)
+                train.wait(timeout=30 * TIME_SCALE)
             assert dash.stop() == 0, "the dashboard did not stop cleanly on SIGTERM"
-            swing.join(timeout=10)
+            swing.join(timeout=10 * TIME_SCALE)
         assert swing.error is None, swing.error
         assert swing.steps > 50, swing.steps
         assert train.returncode == 0, f"pendulum-dqn train exited with {train.returncode}"

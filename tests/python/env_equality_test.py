@@ -18,6 +18,9 @@ from daemon import Daemon  # noqa: E402
 
 import pendulum_lli as lli  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 MODES = ("experimental", "goal", "random", "random_theta_thetadot")
 SIGMAS = (0.0, 0.005)
 
@@ -93,7 +96,7 @@ def main():
                         f.write("\n".join(lines) + "\n")
                     out = os.path.join(args.work, f"cpp-{seed}.csv")
                     subprocess.run([args.trajectory, d.control, str(seed), mode, repr(sigma), actions, out],
-                                   check=True, timeout=300)
+                                   check=True, timeout=300 * TIME_SCALE)
                     fused, cpp = read_cpp(out)
                     fused_seen.add(fused)
                     py = run_python(d.control, seed, mode, sigma, lines, fused)

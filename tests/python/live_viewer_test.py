@@ -32,6 +32,9 @@ import live_viewer  # noqa: E402
 from daemon import Daemon  # noqa: E402
 from pendulum_lli import Client  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 failures = []
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
@@ -74,7 +77,7 @@ with Daemon(lli, config) as daemon:
     with Client(daemon.control, name="live-viewer-test") as c:
         # A SUB joins asynchronously: step until the viewer hears the daemon.
         c.reset()
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 20 * TIME_SCALE
         while time.monotonic() < deadline and not sub.poll(0):
             c.step(action_index=1)
             time.sleep(0.01)
@@ -151,13 +154,13 @@ with Daemon(lli, config) as daemon:
                                "--fps", "20", "--window", "5"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     with Client(daemon.control, name="live-viewer-test") as c:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 60 * TIME_SCALE
         while viewer.poll() is None and time.monotonic() < deadline:
             c.reset(state=(0.0, 0.0, 0.3, 0.0))
             for _ in range(40):
                 c.step(action_index=1)
             time.sleep(0.05)
-    out, err = viewer.communicate(timeout=30)
+    out, err = viewer.communicate(timeout=30 * TIME_SCALE)
     check(viewer.returncode == 0, f"live_viewer.py exits 0 ({viewer.returncode}: {err[-300:]})")
     check(len([f for f in os.listdir(frames) if f.endswith(".png")]) == 6, "live_viewer.py wrote 6 frames")
     check(" episode starts" in out and not out.rstrip().endswith(" 0 episode starts"),

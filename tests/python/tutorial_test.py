@@ -15,6 +15,9 @@ import sys
 
 from daemon import Daemon  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 MARGIN = 0.40
 EPISODES = 60
 
@@ -23,7 +26,7 @@ os.makedirs(work, exist_ok=True)
 result = os.path.join(work, "tutorial.json")
 with Daemon(daemon, config) as d:
     subprocess.run([sys.executable, agent, "--endpoint", d.control, "--episodes", str(EPISODES),
-                    "--eval-every", "20", "--seed", "1", "--json", result], check=True, timeout=900)
+                    "--eval-every", "20", "--seed", "1", "--json", result], check=True, timeout=900 * TIME_SCALE)
     assert d.stop() == 0
 r = json.load(open(result))
 print(f"random {r['random_score']:+.3f}, trained {r['final_score']:+.3f} after {r['steps']} steps "

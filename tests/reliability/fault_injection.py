@@ -87,7 +87,7 @@ def sigstop_agent():
     h.check(freed - last_reply <= bound,
             f"lease timed out {freed - last_reply} periods after the last step (bound {bound})")
     try:
-        agent.wait(15)
+        agent.wait(15 * h.TIME_SCALE)
     except Exception:
         agent.kill()
         raise h.Failure("the resumed agent did not stop on its own")
@@ -154,6 +154,9 @@ def step_delays(lines, ticks):
 
 
 def flood():
+    h.skip_if_emulated("its premise is that the controller's steps are answered at the next 50 ms "
+                       "tick (>= 95 %) while a second client floods; the emulated daemon and flooder "
+                       "share the machine's cores ten times slower, so the bound is not the daemon's")
     d = h.Daemon(h.SIM_RT, RT)
     rec = h.Recorder(d.telemetry)
     agent, lines = steady_agent(d, 1)
@@ -161,7 +164,7 @@ def flood():
     n_base = len(lines.lines)
     flooder = h.run_agent(d.control, "flood", "6")
     flood_lines = h.Lines(flooder)
-    flooder.wait(30)
+    flooder.wait(30 * h.TIME_SCALE)
     n_end = len(lines.lines)
     agent.kill()
     agent.wait()
@@ -235,7 +238,7 @@ def fast_client():
             volts[send(lambda e, v=v: setattr(e.step, "voltage", v))] = v
         while receive(0):
             pass
-    deadline = time.monotonic() + 5
+    deadline = time.monotonic() + 5 * h.TIME_SCALE
     while len(answered) < len(volts) + 1 and time.monotonic() < deadline:
         receive(200)
     with lli.Client(d.control) as c:

@@ -20,6 +20,16 @@ ROOT = os.environ.get("PENDULUM_SOURCE_ROOT", os.path.join(os.path.dirname(__fil
 LLI_BIN = os.environ.get("PENDULUM_LLI_BIN", "pendulum-lli")
 SIM = os.path.join(ROOT, "config", "lli-sim.yaml")
 SIM_RT = os.path.join(ROOT, "config", "lli-sim-rt.yaml")
+# Under an emulator (cross build, tests/emulation.cmake) wall-clock waits are this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+EMULATED = os.environ.get("PENDULUM_EMULATED", "")
+
+
+def skip_if_emulated(reason):
+    """A test whose premise is real-time behaviour that emulation cannot hold: skipped (exit 77)."""
+    if EMULATED:
+        print(f"SKIPPED: under emulation ({EMULATED}): {reason}", flush=True)
+        sys.exit(77)
 
 
 class Failure(AssertionError):
@@ -52,12 +62,12 @@ class Daemon:
             args += ["--set", s]
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 20 * TIME_SCALE
         while not os.path.exists(self.ready):
             if self.proc.poll() is not None:
                 raise Failure(f"pendulum-lli exited during start-up ({self.proc.returncode}): {self.log()}")
             if time.monotonic() > deadline:
-                raise Failure("pendulum-lli did not become ready within 20 s")
+                raise Failure(f"pendulum-lli did not become ready within {20 * TIME_SCALE:g} s")
             time.sleep(0.01)
         fields = dict(line.split("=", 1) for line in open(self.ready).read().split())
         self.control, self.telemetry = fields["control_endpoint"], fields["telemetry_endpoint"]
@@ -105,6 +115,7 @@ class Recorder(threading.Thread):
                                      o.flags.watchdog_fired, o.timestamp_ns))
 
     def wait_for(self, predicate, timeout_s, what):
+        timeout_s *= TIME_SCALE
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if any(predicate(s) for s in list(self.samples)):
@@ -169,6 +180,7 @@ class Lines(threading.Thread):
             self.lines.append(line.rstrip("\n"))
 
     def wait_count(self, n, timeout_s):
+        timeout_s *= TIME_SCALE
         deadline = time.monotonic() + timeout_s
         while len(self.lines) < n:
             if time.monotonic() > deadline:

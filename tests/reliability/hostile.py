@@ -79,7 +79,7 @@ def zmtp_connect(endpoint, socket_type):
     import socket as so
     import struct
     host, port = endpoint[len("tcp://"):].rsplit(":", 1)
-    s = so.create_connection((host, int(port)), timeout=5)
+    s = so.create_connection((host, int(port)), timeout=5 * h.TIME_SCALE)
     s.sendall(b"\xff" + b"\0" * 8 + b"\x7f" + b"\x03\x00" + b"NULL".ljust(20, b"\0") + b"\0" * 32)
     greeting = b""
     while len(greeting) < 64:
@@ -238,7 +238,7 @@ def sigterm_seconds(d):
     t0 = time.monotonic()
     d.proc.send_signal(signal.SIGTERM)
     try:
-        d.proc.wait(10)
+        d.proc.wait(10 * h.TIME_SCALE)
     except subprocess.TimeoutExpired:
         d.proc.kill()
         d.proc.wait()
@@ -251,6 +251,10 @@ RESULTS = []
 
 def real_time_attack(name):
     """The attack against the real-time twin with a steady controller: figures and checks."""
+    h.skip_if_emulated(f"{name} is a real-time attack: its premise is a steady controller answered at "
+                       "the next 50 ms tick (>= 95 %) and SIGTERM honoured within 1 s while the "
+                       "attacker runs; under emulation the daemon is ten times slower, so the bounds "
+                       "measure the emulator, not the daemon")
     import fault_injection as fi
     d = h.Daemon(h.SIM_RT, RT + ["lease.timeout_ms=30000"])
     rec = h.Recorder(d.telemetry)
@@ -272,7 +276,7 @@ def real_time_attack(name):
     peak = sampler.stop()
     agent.kill()
     agent.wait()
-    attacker.wait(30)
+    attacker.wait(30 * h.TIME_SCALE)
     samples = rec.stop()
     ticks = [(s[0], s[4]) for s in samples]
     during, lat = fi.step_delays(lines.lines[n_base + 2:n_end - 1], ticks)
@@ -322,7 +326,7 @@ def lockstep_attack(name):
             c.reset()
     stop_s, code = sigterm_seconds(d)
     peak = sampler.stop()
-    attacker.wait(30)
+    attacker.wait(30 * h.TIME_SCALE)
     c.close()
     RESULTS.append((name, "lockstep", steps, None, worst * 1000, None, None, None, rss0, peak, stop_s,
                     attack_lines.lines[-1:]))
@@ -360,7 +364,7 @@ def fd_reuse():
     try:
         with lli.Client(d.control, name="probe") as c:  # wait until the flood is on
             first = c.stats().requests
-            deadline = time.monotonic() + 20
+            deadline = time.monotonic() + 20 * h.TIME_SCALE
             while c.stats().requests - first < 5000:
                 if time.monotonic() > deadline:
                     raise h.Failure("the flooding client never got going")
@@ -406,7 +410,7 @@ def fd_reuse():
             b.setsockopt(zmq.LINGER, 0)
             b.connect(d.control)
             b.send(envelope(1, lambda e: e.hello.__setattr__("client_name", f"newcomer-{round_}")))
-            rid, busy, deadline = 2, 0, time.monotonic() + 2.0
+            rid, busy, deadline = 2, 0, time.monotonic() + 2.0 * h.TIME_SCALE
             b.send(envelope(rid, lambda e: e.reset.from_rest.SetInParent()))
             reply(b)  # Info
             while True:

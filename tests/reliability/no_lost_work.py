@@ -92,7 +92,7 @@ def kill_resume(agent):
         before = os.path.exists(ck)
         start_ns = time.time_ns()
         p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 60 * h.TIME_SCALE
 
         def writing():  # this process replacing a checkpoint (not a .tmp left by the last kill)
             try:
@@ -112,7 +112,7 @@ def kill_resume(agent):
             h.check(os.path.exists(ck), f"kill {attempt + 1}: the previous checkpoint is still there")
         args = resume_args(agent, run) if os.path.exists(ck) else agent_args(agent, run, long=True)
     h.check(mid_write >= 1, f"{mid_write} of 3 kills landed inside a checkpoint write (.tmp left behind)")
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300 * h.TIME_SCALE)
     h.check(r.returncode == 0, f"--resume runs to the end (exit {r.returncode}) {r.stdout[-300:] if r.returncode else ''}")
     log = open(os.path.join(run, "train.log")).read()
     h.check("resum" in log, "train.log records the resumption")
@@ -149,7 +149,7 @@ def full_disk(agent):
     run = os.path.join(disk, "run")
     t0 = time.monotonic()
     r = subprocess.run(agent_args(agent, run, long=True), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       text=True, timeout=300)
+                       text=True, timeout=300 * h.TIME_SCALE)
     elapsed = time.monotonic() - t0
     out = r.stdout
     name = checkpoint_name(agent)
@@ -162,7 +162,7 @@ def full_disk(agent):
     moved = os.path.join(work, "moved")
     shutil.copytree(run, moved)
     r = subprocess.run(resume_args(agent, moved), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                       timeout=300)
+                       timeout=300 * h.TIME_SCALE)
     h.check(r.returncode == 0, f"the last good checkpoint resumes on a disk with room (exit {r.returncode})")
     check_complete(agent, moved)
     subprocess.run(["umount", disk])
@@ -176,7 +176,7 @@ def read_only(agent):
     mount_tmpfs(disk, "size=1m,ro")
     t0 = time.monotonic()
     r = subprocess.run(agent_args(agent, os.path.join(disk, "run")), stdout=subprocess.PIPE,
-                       stderr=subprocess.STDOUT, text=True, timeout=120)
+                       stderr=subprocess.STDOUT, text=True, timeout=120 * h.TIME_SCALE)
     elapsed = time.monotonic() - t0
     print(f"  {agent} with a read-only run folder: exit {r.returncode} after {elapsed:.2f} s: "
           f"{r.stdout.strip().splitlines()[-1:]}")
@@ -196,7 +196,7 @@ def daemon_lost(agent):
     args = agent_args(agent, run, long=True, daemon=True) + ["--env", d.control]
     p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     learning = os.path.join(run, "learning.csv")
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 60 * h.TIME_SCALE
     ck = os.path.join(run, checkpoint_name(agent))
     while not (os.path.exists(ck) and os.path.exists(learning) and sum(1 for _ in open(learning)) > 5):
         if time.monotonic() > deadline or p.poll() is not None:
@@ -205,7 +205,7 @@ def daemon_lost(agent):
         time.sleep(0.05)
     d.kill()
     try:
-        out, _ = p.communicate(timeout=60)
+        out, _ = p.communicate(timeout=60 * h.TIME_SCALE)
     except subprocess.TimeoutExpired:
         p.kill()
         raise h.Failure("the agent hung after losing the daemon")
@@ -220,7 +220,7 @@ def daemon_lost(agent):
     resume = resume_args(agent, run) + ["--env"]
     d2 = h.Daemon(h.SIM, ["lease.timeout_ms=30000"], workdir=work, **ends)
     r = subprocess.run(resume + [d2.control], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                       timeout=600)
+                       timeout=600 * h.TIME_SCALE)
     h.check(r.returncode == 0, f"--resume against the restarted daemon runs to the end (exit {r.returncode})")
     check_complete(agent, run)
     h.check(d2.stop() == 0, "the daemon stops cleanly")

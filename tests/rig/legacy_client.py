@@ -16,6 +16,9 @@ import zmq
 
 import pendulum_lli
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 
 def free_port():
     with socket.socket() as s:
@@ -42,7 +45,7 @@ def main():
         "--ready-file", ready, "--log-level", "warn"])
     failures = []
     try:
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + 15 * TIME_SCALE
         while not os.path.exists(ready):
             assert daemon.poll() is None, "pendulum-lli exited early"
             assert time.monotonic() < deadline, "pendulum-lli did not become ready"
@@ -51,7 +54,7 @@ def main():
             control = next(l.split("=", 1)[1].strip() for l in f if l.startswith("control_endpoint="))
         # The daemon answers at once while it homes; wait for the homing to end.
         with pendulum_lli.Client(control, timeout_ms=2000, name="legacy-test-observer") as c:
-            deadline = time.monotonic() + 60
+            deadline = time.monotonic() + 60 * TIME_SCALE
             while c.observe().flags.resetting:
                 assert time.monotonic() < deadline, "homing did not end within 60 s"
                 time.sleep(0.1)
@@ -63,7 +66,7 @@ def main():
         sub.connect(f"tcp://localhost:{state_port}")
         sub.subscribe("")
 
-        def state(timeout=2.0):
+        def state(timeout=2.0 * TIME_SCALE):
             if not sub.poll(int(timeout * 1000)):
                 raise AssertionError("no state on the legacy port")
             t, x, theta, xdot, thetadot = map(float, sub.recv_string().split())
@@ -106,7 +109,7 @@ def main():
         ctx.term()
     finally:
         daemon.send_signal(signal.SIGTERM)
-        rc = daemon.wait(timeout=10)
+        rc = daemon.wait(timeout=10 * TIME_SCALE)
     if rc != 0:
         failures.append(f"pendulum-lli exit status {rc} after SIGTERM")
     for f in failures:

@@ -9,6 +9,9 @@ import time
 import unittest
 from pathlib import Path
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 PY = sys.executable
@@ -140,7 +143,7 @@ class LiveViewer(unittest.TestCase):
              "--fps", "50"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            seq, deadline = 0, time.monotonic() + 20
+            seq, deadline = 0, time.monotonic() + 20 * TIME_SCALE
             while viewer.poll() is None and time.monotonic() < deadline:
                 seq += 1
                 env = lli_pb2.Envelope(protocol_version=lli_pb2.PROTOCOL_VERSION_1)
@@ -155,7 +158,7 @@ class LiveViewer(unittest.TestCase):
                     pub.send(b"\xff\x00 not a protobuf")      # counted and ignored
                     pub.send(lli_pb2.Envelope(protocol_version=7).SerializeToString())
                 time.sleep(0.01)
-            out, err = viewer.communicate(timeout=10)
+            out, err = viewer.communicate(timeout=10 * TIME_SCALE)
         finally:
             if viewer.poll() is None:
                 viewer.kill()
@@ -172,7 +175,7 @@ class LiveViewer(unittest.TestCase):
         r = subprocess.run([PY, str(ROOT / "scripts" / "live_viewer.py"), "--endpoint",
                             "tcp://127.0.0.1:1", "--python-dir", PYDIR, "--png-dir",
                             tempfile.mkdtemp(prefix="viewer-test-"), "--timeout", "0.5"],
-                           capture_output=True, text=True, timeout=30)
+                           capture_output=True, text=True, timeout=30 * TIME_SCALE)
         self.assertEqual(r.returncode, 1)
         self.assertIn("no telemetry", r.stderr)
 

@@ -17,6 +17,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 from studies.study import StudyError, load_study  # noqa: E402
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 PY = sys.executable
 SWEEP = str(ROOT / "scripts" / "sweep.py")
 FAKE = str(HERE / "fake_agent.py")
@@ -187,13 +190,13 @@ class LocalRunAndResume(StudyCase):
         runner = subprocess.Popen([PY, SWEEP, "run", str(study), "--out", str(self.out), "--program",
                                    FAKE, "-j", "2", "--set", "fake.sleep=30"],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + 15 * TIME_SCALE
         while len(self.invocations()) < 2 and time.monotonic() < deadline:
             time.sleep(0.05)
         self.assertEqual(len(self.invocations()), 2, "the two jobs did not start")
         time.sleep(0.3)  # let the fake agents install their SIGTERM handlers
         runner.send_signal(signal.SIGINT)
-        out, _ = runner.communicate(timeout=15)
+        out, _ = runner.communicate(timeout=15 * TIME_SCALE)
         self.assertEqual(runner.returncode, 130, out)
         self.assertEqual(sorted(x for x in self.invocations() if x.startswith("SIGTERM:")),
                          sorted(f"SIGTERM:{self.out / 'toy' / v / 'seed0'}" for v in ["U=12", "U=2.4"]))

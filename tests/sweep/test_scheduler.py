@@ -15,6 +15,9 @@ import time
 import unittest
 from pathlib import Path
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 SWEEP = str(ROOT / "scripts" / "sweep.py")
@@ -92,12 +95,12 @@ class SchedulerCase(StudyCase):
         self.sweep("export", str(self.study), "-j", "2")
         jobs = self.out / "tiny" / "jobs.txt"
         p = subprocess.run(["parallel", "--jobs", "2", "--joblog", str(self.tmp / "joblog"), "--arg-file", str(jobs)],
-                           cwd=ROOT, capture_output=True, text=True, timeout=300)
+                           cwd=ROOT, capture_output=True, text=True, timeout=300 * TIME_SCALE)
         self.assertEqual(p.returncode, 0, p.stderr)
         self.check_complete()
         # The same list again skips the complete runs (each line tests for summary.json first).
         before = (self.out / "tiny" / "U=12" / "seed3" / "summary.json").stat().st_mtime_ns
-        subprocess.run(["parallel", "--jobs", "2", "--arg-file", str(jobs)], cwd=ROOT, check=True, timeout=60)
+        subprocess.run(["parallel", "--jobs", "2", "--arg-file", str(jobs)], cwd=ROOT, check=True, timeout=60 * TIME_SCALE)
         self.assertEqual((self.out / "tiny" / "U=12" / "seed3" / "summary.json").stat().st_mtime_ns, before)
 
     def test_slurm(self):
@@ -118,7 +121,7 @@ class SchedulerCase(StudyCase):
             script = self.out / "tiny" / "slurm.sh"
             # Submitted from a folder that is neither the repository nor the output root.
             r = subprocess.run(["sbatch", "--wait", str(script)], cwd=self.elsewhere, env=cluster.env,
-                               capture_output=True, text=True, timeout=300)
+                               capture_output=True, text=True, timeout=300 * TIME_SCALE)
             self.assertEqual(r.returncode, 0, f"{r.stdout}\n{r.stderr}\n{cluster.logs()}")
             self.check_complete()
             # Slurm ran them: its accounting of the array (two tasks, both COMPLETED).
@@ -130,7 +133,7 @@ class SchedulerCase(StudyCase):
             # Resubmitting skips the complete runs.
             before = (self.out / "tiny" / "U=5.9" / "seed3" / "summary.json").stat().st_mtime_ns
             r = subprocess.run(["sbatch", "--wait", str(script)], cwd=self.elsewhere, env=cluster.env,
-                               capture_output=True, text=True, timeout=120)
+                               capture_output=True, text=True, timeout=120 * TIME_SCALE)
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertEqual((self.out / "tiny" / "U=5.9" / "seed3" / "summary.json").stat().st_mtime_ns, before)
         finally:
@@ -143,12 +146,12 @@ class ResumeCase(StudyCase):
         jobs = {j.value.label: j for j in load_study(self.study).jobs(self.out, bin_dir=BIN)}
         for label in ("12", "5.9"):  # interrupted after ~1500 steps: last.pb, no summary.json
             p = subprocess.run([*jobs[label].argv, "--stop-after-steps", "1500"], cwd=ROOT,
-                               capture_output=True, text=True, timeout=300)
+                               capture_output=True, text=True, timeout=300 * TIME_SCALE)
             self.assertEqual(p.returncode, 0, p.stderr)  # stopped as asked: not an error
             self.assertTrue((self.out / "tiny" / jobs[label].value.slug / "seed3" / "last.pb").is_file())
         # One through the runner's own pool, one through the shell line GNU parallel and Slurm run.
         self.sweep("run", str(self.study), "--values", "12", "-j", "1")
-        p = subprocess.run(["bash", "-c", jobs["5.9"].shell_line()], cwd=ROOT, timeout=300)
+        p = subprocess.run(["bash", "-c", jobs["5.9"].shell_line()], cwd=ROOT, timeout=300 * TIME_SCALE)
         self.assertEqual(p.returncode, 0)
         for label in ("12", "5.9"):
             log = (self.out / "tiny" / jobs[label].value.slug / "seed3" / "train.log").read_text()
@@ -158,7 +161,7 @@ class ResumeCase(StudyCase):
         straight = self.tmp / "straight"
         argv = list(jobs["12"].argv)
         argv[argv.index("--run-dir") + 1] = str(straight)
-        subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, timeout=300)
+        subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, timeout=300 * TIME_SCALE)
         run = self.out / "tiny" / "U=12" / "seed3"
         self.assertEqual((run / "inference.csv").read_text(), (straight / "inference.csv").read_text())
         strip = lambda text: [line.rsplit(",", 2)[0] for line in text.splitlines()]  # noqa: E731 (no wall_s)
@@ -236,7 +239,7 @@ class Cluster:
                 p.terminate()
         for p in reversed(self.procs):
             try:
-                p.wait(timeout=10)
+                p.wait(timeout=10 * TIME_SCALE)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()

@@ -16,6 +16,9 @@ import sys
 import tempfile
 import time
 
+# Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+
 
 def rows(path):
     with open(path) as f:
@@ -30,7 +33,7 @@ def main():
                                    "tcp://127.0.0.1:*", "--telemetry", "tcp://127.0.0.1:*", "--ready-file", ready,
                                    "--log-level", "warn"])
         try:
-            deadline = time.monotonic() + 30
+            deadline = time.monotonic() + 30 * TIME_SCALE
             while not os.path.exists(ready):
                 assert daemon.poll() is None, "pendulum-lli exited during start-up"
                 assert time.monotonic() < deadline, "pendulum-lli not ready within 30 s"
@@ -43,10 +46,10 @@ def main():
                             "--voltages", "6,12"], check=True, stderr=subprocess.DEVNULL)
             time.sleep(0.5)
             recorder.send_signal(signal.SIGINT)  # Ctrl-C ends a recording cleanly
-            assert recorder.wait(timeout=20) == 0, "pendulum-sysid record failed"
+            assert recorder.wait(timeout=20 * TIME_SCALE) == 0, "pendulum-sysid record failed"
         finally:
             daemon.send_signal(signal.SIGTERM)
-            daemon.wait(timeout=20)
+            daemon.wait(timeout=20 * TIME_SCALE)
         experiment, recorded = rows(os.path.join(d, "cart_steps.csv")), rows(telemetry)
         assert len(experiment) > 100, f"only {len(experiment)} rows in the experiment"
         key = lambda r: (r["sequence"], r["x"], r["theta"], r["applied_voltage"])
