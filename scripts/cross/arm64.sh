@@ -68,11 +68,21 @@ fi
 if [ -e /proc/sys/fs/binfmt_misc/register ] && [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
   $sudo update-binfmts --enable qemu-aarch64 >/dev/null 2>&1 || true
 fi
+if [ -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
+  say "binfmt_misc: $(head -n1 /proc/sys/fs/binfmt_misc/qemu-aarch64), interpreter $(sed -n 's/^interpreter //p' /proc/sys/fs/binfmt_misc/qemu-aarch64)"
+fi
 
 # --- configure and build ---------------------------------------------------------------------
+# ccache (one of the host packages) with the clone as its base folder, as scripts/bootstrap.sh
+# does: a fresh clone of the same sources reuses what another one compiled.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
+launcher=()
+if command -v ccache >/dev/null && [ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ]; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
 if [ ! -f "$build/CMakeCache.txt" ]; then
   # /usr: the package's paths (the unit names /usr/bin/pendulum-lli, /etc/pendulum/lli-rig.yaml).
-  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release \
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" \
     -DCMAKE_TOOLCHAIN_FILE="$root/cmake/toolchain-aarch64-linux-gnu.cmake" \
     -DCMAKE_INSTALL_PREFIX=/usr -DPENDULUM_NATIVE=OFF \
     -Dyaml-cpp_DIR="$deps/root/usr/lib/aarch64-linux-gnu/cmake/yaml-cpp" \
@@ -80,7 +90,9 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     ${PENDULUM_CMAKE_ARGS:-} >/dev/null
 fi
 start=$(date +%s)
-nice -n 10 cmake --build "$build" -j"$(nproc)" -- --no-print-directory >/dev/null || \
+# At most two jobs, at nice 10: the machine is shared.
+jobs="${PENDULUM_JOBS:-$(( $(nproc) < 2 ? $(nproc) : 2 ))}"
+nice -n 10 cmake --build "$build" -j"$jobs" -- --no-print-directory >/dev/null || \
   nice -n 10 cmake --build "$build" -j1   # on failure, rebuild serially so the first error is readable
 say "build: $(( $(date +%s) - start )) s"
 
@@ -103,10 +115,28 @@ fi
 if [ "$(id -u)" -eq 0 ] && [ ! -f "$build/pi-root/.complete" ]; then
   "$root/scripts/cross/make-pi-root.sh" "$build/pi-root"
 fi
-export PENDULUM_EMULATED=qemu-aarch64
+# ctest itself gives every test PENDULUM_EMULATED and PENDULUM_TIME_SCALE=10 (tests/emulation.cmake,
+# also for a bare `ctest` in the build folder) and scales the TIMEOUTs; tests without one get 1200 s.
 cd "$build"
 start=$(date +%s)
-status=0
-nice -n 10 ctest --output-on-failure -j"$(nproc)" --timeout 1200 "$@" || status=$?
+set +e
+nice -n 10 ctest --output-on-failure -j"$jobs" --timeout 1200 "$@" 2>&1 | tee "$build/ctest.log"
+status=${PIPESTATUS[0]}
+set -e
 say "ctest: $(( $(date +%s) - start )) s"
+# ctest names the skipped tests but not why: each one's "SKIPPED: <reason>" line from its output.
+python3 - "$build/ctest.log" "$build/Testing/Temporary/LastTest.log" <<'PY'
+import re, sys
+skipped = re.findall(r"Test +#\d+: (.+?) \.+\s*\*+Skipped", open(sys.argv[1], errors="replace").read())
+log = open(sys.argv[2], errors="replace").read()
+reasons = {}
+for block in re.split(r"\n-{58}\n(?=\d+/\d+ Testing: )", log):
+    m = re.match(r"\d+/\d+ Testing: (.*)\n", block)
+    if m:
+        lines = [l.strip() for l in block.splitlines() if "SKIPPED:" in l]
+        reasons[m.group(1)] = lines[0] if lines else "(no reason printed)"
+print(f"arm64: {len(skipped)} tests skipped under emulation:")
+for name in skipped:
+    print(f"  {name}: {reasons.get(name, '(not in LastTest.log)')}")
+PY
 exit $status

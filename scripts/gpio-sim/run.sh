@@ -81,7 +81,7 @@ program="$(find "$build" -name test_gpio_sim -type f -perm -u+x | head -n1)"
 initrd="$work/initramfs"
 rm -rf "$initrd"; mkdir -p "$initrd"/{bin,dev,proc,sys,tmp}
 cp /bin/busybox "$initrd/bin/busybox"
-for applet in sh mount mkdir cat echo ls poweroff sleep; do ln -s busybox "$initrd/bin/$applet"; done
+for applet in sh mount mkdir cat echo ls reboot sleep uname grep; do ln -s busybox "$initrd/bin/$applet"; done
 cp "$program" "$initrd/bin/test_gpio_sim"
 for lib in $(ldd "$program" | grep -o '/[^ ]*'); do
   install -D "$lib" "$initrd$lib"
@@ -92,7 +92,7 @@ mount -t proc proc /proc
 mount -t sysfs sysfs /sys
 mount -t devtmpfs devtmpfs /dev
 mount -t configfs configfs /sys/kernel/config
-echo "gpio-sim: kernel $(cat /proc/sys/kernel/osrelease)"
+echo "gpio-sim: kernel $(uname -r)"
 # One simulated chip of 28 lines, like the Pi's gpiochip0 for the pins the rig uses.
 c=/sys/kernel/config/gpio-sim/pendulum
 mkdir $c $c/bank0
@@ -105,7 +105,8 @@ echo "gpio-sim: $chip on $dev: $(ls /dev | grep gpiochip)"
 export PENDULUM_GPIO_SIM_CHIP=$chip PENDULUM_GPIO_SIM_SYSFS=/sys/devices/platform/$dev/$chip
 /bin/test_gpio_sim --success --reporter compact
 echo "gpio-sim: exit status $?"
-poweroff -f
+# A reboot ends qemu (-no-reboot); this kernel has no ACPI to power off with.
+reboot -f
 INIT
 chmod +x "$initrd/init"
 (cd "$initrd" && find . | cpio -o -H newc --quiet | gzip -1) > "$work/initramfs.cpio.gz"

@@ -119,10 +119,11 @@ TEST_CASE("nn: fused forward and backward equal the reference for every layer sh
 }
 
 TEST_CASE("nn: a short run of DQN updates follows the same path with every kernel") {
-  // Under an emulator (qemu, ten times slower) 100 updates instead of 300 and the determinism
-  // re-run for one kernel only: the full run took more than 1200 s there. Same checks otherwise.
+  // Under an emulator (qemu, ten times slower) each kernel on 2 threads only and the determinism
+  // re-run for one kernel only: 5 runs of 300 updates instead of 11 (all of them took more than
+  // 1200 s there). The same checks on each run (fewer updates do not lower the loss enough).
   const bool short_run = pendulum::testing::emulated();
-  const int updates = short_run ? 100 : 300;
+  const int updates = 300;
   dqn::ReplayBuffer buffer(4000, 5);
   std::mt19937_64 fill(5);
   std::normal_distribution<float> normal(0.0f, 1.0f);
@@ -162,6 +163,7 @@ TEST_CASE("nn: a short run of DQN updates follows the same path with every kerne
   for (Kernel k : compared)
     for (int threads : {1, 2}) {
       if (k == Kernel::reference && threads == 1) continue;
+      if (short_run && threads == 1) continue;
       INFO("kernel " << nn::to_string(k) << ", threads " << threads);
       const auto [loss, params, q] = train(k, threads);
       // Rounding differs (summation order), so not bit for bit, but the same trajectory. Not
