@@ -21,7 +21,8 @@ field() { dpkg-deb -f "$deb" "$1"; }
 [ "$(field Architecture)" = "$arch" ] || fail "Architecture is $(field Architecture), not $arch"
 depends="$(field Depends)"
 names="$(sed 's/([^)]*)//g; s/,/\n/g' <<<"$depends" | tr -d ' ')"
-for lib in adduser libc6 libstdc++6 libzmq5 libprotobuf32 libyaml-cpp0.7 libgpiod2 libsystemd0 libfmt9 libspdlog1.10-fmt9; do
+# (No libsystemd0: the daemon speaks sd_notify's protocol itself, lli/README.md.)
+for lib in adduser libc6 libstdc++6 libzmq5 libprotobuf32 libyaml-cpp0.7 libgpiod2 libfmt9 libspdlog1.10-fmt9; do
   grep -qxF "$lib" <<<"$names" || fail "Depends lacks $lib: $depends"
 done
 # Nothing of the build machine: no -dev packages, no cross or host-only libraries.
@@ -30,8 +31,9 @@ done
 echo "== dpkg-deb -c"
 dpkg-deb -c "$deb" | tee "$work/contents.txt"
 awk '{print $6}' "$work/contents.txt" | sed 's|^\./||; s|/$||' | grep -v '^$' > "$work/paths.txt"
-# Only the package's own paths: /usr/{bin,lib/...,share/...} and /etc/pendulum.
-bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/include(/pendulum(/[A-Za-z0-9_./-]*\.(h|hpp))?)?|usr/include/pendulum/[a-z0-9_]+(/[a-z0-9_]+)*|usr/lib/[a-z0-9_]+-linux-gnu(/libpendulum_[a-z]+\.a|/cmake(/pendulum(/pendulum[A-Za-z-]*\.cmake)?)?)?|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|usr/share/lintian(/overrides(/pendulum)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
+# Only the package's own paths: /usr/{bin,lib/...,share/...} and /etc/pendulum, and the C++ SDK's
+# (cmake/install.cmake): /usr/include/pendulum, /usr/lib/libpendulum_*.a, /usr/lib/cmake/pendulum.
+bad="$(grep -Ev '^(usr|usr/bin(/pendulum[-a-z]*)?|usr/lib|usr/include(/pendulum(/[A-Za-z0-9_./-]*\.(h|hpp))?)?|usr/include/pendulum/[a-z0-9_]+(/[a-z0-9_]+)*|usr/lib(/[a-z0-9_]+-linux-gnu)?(/libpendulum_[a-z]+\.a|/cmake(/pendulum(/pendulum[A-Za-z-]*\.cmake)?)?)?|usr/lib/systemd(/system(/pendulum-lli\.service)?)?|usr/lib/udev(/rules\.d(/60-pendulum-gpio\.rules)?)?|usr/share|usr/share/pendulum(/.*)?|usr/share/doc(/pendulum(/copyright)?)?|usr/share/lintian(/overrides(/pendulum)?)?|etc|etc/pendulum(/[a-z-]+\.yaml)?)$' "$work/paths.txt" || true)"
 [ -z "$bad" ] || fail "paths outside the package's own: $bad"
 # No empty folders and nothing of CMake's build folders (an install(DIRECTORY) of a build folder
 # brings both, e.g. usr/include/CMakeFiles/...).
