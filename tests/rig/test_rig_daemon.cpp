@@ -14,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include "../emulation.hpp"
 #include "pendulum/env/make_environment.hpp"
 #include "temp_dir.hpp"
 
@@ -32,7 +33,9 @@ struct Daemon {
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     REQUIRE(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0);
-    for (int i = 0; i < 300 && !std::filesystem::exists(ready); ++i)
+    // 15 s for homing on the simulated rig (times PENDULUM_TIME_SCALE under an emulator).
+    const auto deadline = std::chrono::steady_clock::now() + pendulum::testing::scaled(std::chrono::seconds(15));
+    while (!std::filesystem::exists(ready) && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     REQUIRE(std::filesystem::exists(ready));
     std::ifstream in(ready);
