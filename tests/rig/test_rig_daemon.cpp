@@ -62,7 +62,7 @@ TEST_CASE("rig: daemon: a bang-bang episode and a reset from rest on the simulat
   Daemon d(std::string(PENDULUM_SOURCE_ROOT) + "/config/lli-rig-sim.yaml", tmp.path / "ready");
   pendulum::env::EnvironmentSpec spec;
   spec.endpoint = d.control;
-  spec.timeout_ms = 20000;
+  spec.timeout_ms = int(20000 * pendulum::testing::time_scale());  // the reset waits for the swing to settle
   auto env = pendulum::env::make_environment(spec);
   REQUIRE(env->plant().amplitude() == Approx(7.1));
 
