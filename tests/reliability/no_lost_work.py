@@ -104,7 +104,7 @@ def kill_resume(agent):
                 raise h.Failure(f"{agent} finished before a checkpoint write could be caught; make the run longer")
             if time.monotonic() > deadline:
                 p.kill()
-                raise h.Failure("no checkpoint write within 60 s")
+                raise h.Failure(f"no checkpoint write within {60 * h.TIME_SCALE:g} s")
         p.send_signal(signal.SIGKILL)
         p.wait()
         mid_write += writing()
