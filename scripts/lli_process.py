@@ -18,6 +18,9 @@ import pendulum_lli as lli
 ROOT = os.environ.get("PENDULUM_SOURCE_ROOT", os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 LLI_BIN = os.environ.get("PENDULUM_LLI_BIN", "pendulum-lli")
 SIM = os.path.join(ROOT, "config", "lli-sim.yaml")
+# On a slow host (an emulator: the test suite of a cross build sets it) every wait is this many
+# times longer.
+TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
 SIM_RT = os.path.join(ROOT, "config", "lli-sim-rt.yaml")
 
 
@@ -54,12 +57,12 @@ class Daemon:
             args += ["--set", s]
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 20 * TIME_SCALE
         while not os.path.exists(self.ready):
             if self.proc.poll() is not None:
                 raise DaemonError(f"pendulum-lli exited during start-up ({self.proc.returncode}): {self.log()}")
             if time.monotonic() > deadline:
-                raise DaemonError("pendulum-lli did not become ready within 20 s")
+                raise DaemonError(f"pendulum-lli did not become ready within {20 * TIME_SCALE:g} s")
             time.sleep(0.01)
         fields = dict(line.split("=", 1) for line in open(self.ready).read().split())
         self.control, self.telemetry = fields["control_endpoint"], fields["telemetry_endpoint"]

@@ -1,6 +1,8 @@
 # One sub-folder per component; each adds its own Catch2 executables and script tests.
 set(PENDULUM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(PENDULUM_SOURCE_ROOT ${PROJECT_SOURCE_DIR})
+# Under an emulator (cross build): scaled timeouts and waits, PENDULUM_EMULATED, exit 77 = skipped.
+include(${CMAKE_CURRENT_SOURCE_DIR}/emulation.cmake)
 
 # The script tests every agent program has, registered alike (tests/dqn, tests/qlearn):
 # `bash SCRIPT PROGRAM SOURCE_ROOT WORK` with a tiny budget, and, where pendulum-lli is built,

@@ -13,7 +13,17 @@ import threading
 import time
 
 import pendulum_lli as lli
-from lli_process import ROOT, SIM, SIM_RT, Daemon, free_port, rss_kb, steady  # noqa: F401 (for the tests)
+# TIME_SCALE: under an emulator (cross build, tests/emulation.cmake) wall-clock waits are this
+# many times longer.
+from lli_process import ROOT, SIM, SIM_RT, TIME_SCALE, Daemon, free_port, rss_kb, steady  # noqa: F401 (for the tests)
+EMULATED = os.environ.get("PENDULUM_EMULATED", "")
+
+
+def skip_if_emulated(reason):
+    """A test whose premise is real-time behaviour that emulation cannot hold: skipped (exit 77)."""
+    if EMULATED:
+        print(f"SKIPPED: under emulation ({EMULATED}): {reason}", flush=True)
+        sys.exit(77)
 
 
 class Failure(AssertionError):
@@ -45,6 +55,7 @@ class Recorder(threading.Thread):
                                      o.flags.watchdog_fired, o.timestamp_ns))
 
     def wait_for(self, predicate, timeout_s, what):
+        timeout_s *= TIME_SCALE
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if any(predicate(s) for s in list(self.samples)):
@@ -111,6 +122,7 @@ class Lines(threading.Thread):
             self.lines.append(line.rstrip("\n"))
 
     def wait_count(self, n, timeout_s):
+        timeout_s *= TIME_SCALE
         deadline = time.monotonic() + timeout_s
         while len(self.lines) < n:
             if time.monotonic() > deadline:
