@@ -82,6 +82,10 @@ def check_complete(agent, run_dir):
 
 
 def kill_resume(agent):
+    if agent == "dqn":
+        h.skip_if_emulated("its premise is a SIGKILL caught inside a checkpoint write by polling a "
+                           "training run of a few seconds; under qemu the DQN's updates are so slow "
+                           "that no write was caught within 600 s")
     work = tempfile.mkdtemp(prefix=f"pendulum-nolost-{agent}-")
     run = os.path.join(work, "run")
     ck = os.path.join(run, checkpoint_name(agent))
