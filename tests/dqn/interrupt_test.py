@@ -20,6 +20,7 @@ from pendulum.v1 import dqn_checkpoint_pb2
 
 # Under an emulator (cross build, tests/emulation.cmake) every wait is this many times longer.
 TIME_SCALE = max(1.0, float(os.environ.get("PENDULUM_TIME_SCALE", "1")))
+EMULATED = os.environ.get("PENDULUM_EMULATED", "")  # set by ctest in a cross build (tests/emulation.cmake)
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--dqn", required=True)
@@ -62,15 +63,21 @@ def train(endpoint, args, interrupt_after=None):
     """Runs train; with interrupt_after (s after the SIGINT handler exists), sends SIGINT then."""
     p = subprocess.Popen([a.dqn, "train", *args, "--env", endpoint], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
+    first = ""
     if interrupt_after is not None:
-        deadline = time.monotonic() + 30 * TIME_SCALE
-        while not catches_sigint(p.pid) and p.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.0005)
+        if EMULATED:
+            # qemu-user catches every signal itself, to forward it, so /proc's SigCgt says nothing
+            # about the program's own handler: wait for its first line, written after installing it.
+            first = p.stderr.readline()
+        else:
+            deadline = time.monotonic() + 30 * TIME_SCALE
+            while not catches_sigint(p.pid) and p.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.0005)
         time.sleep(interrupt_after)
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=300 * TIME_SCALE)
-    return p.returncode, out, err
+    return p.returncode, out, first + err
 
 
 def learning(rd):

@@ -72,10 +72,12 @@ def main():
             t, x, theta, xdot, thetadot = map(float, sub.recv_string().split())
             return t, x, theta, xdot, thetadot
 
-        def drive(pwm, seconds):
+        def drive(pwm, seconds, holder=None):
             end = time.monotonic() + seconds
             while time.monotonic() < end:
                 pub.send_string(str(pwm))
+                if holder is not None:
+                    holder.observe()  # a request: the holder keeps its lease (lease.timeout_ms 1000)
                 time.sleep(0.02)
             return state()
 
@@ -100,7 +102,7 @@ def main():
         with pendulum_lli.Client(control, timeout_ms=30000, name="legacy-test-controller") as c:
             c.reset()
             _, x5, _, _, _ = state()
-            _, x6, _, xdot6, _ = drive(100, 1.0)
+            _, x6, _, xdot6, _ = drive(100, 1.0, holder=c)
             if abs(x6 - x5) > 0.01 or abs(xdot6) > 0.02:
                 failures.append(f"a legacy command moved the cart while another client held the lease: {x5} -> {x6}")
             c.release()
