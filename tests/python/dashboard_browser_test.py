@@ -157,6 +157,7 @@ def text(driver, element_id):
 
 
 def wait_for(what, predicate, timeout_s):
+    timeout_s *= TIME_SCALE  # under an emulator the daemon and the training are that much slower
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = predicate()
