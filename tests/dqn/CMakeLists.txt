@@ -27,9 +27,12 @@ target_link_libraries(test_dqn_kernels PRIVATE pendulum::dqn Catch2::Catch2WithM
 add_test(NAME "nn: kernels agree (OpenBLAS picks its core)" COMMAND test_dqn_kernels)
 set_tests_properties("nn: kernels agree (OpenBLAS picks its core)" PROPERTIES
   ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=unset:;OPENBLAS_L2_SIZE=unset:;PENDULUM_NN_KERNEL=unset:")
-add_test(NAME "nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
-set_tests_properties("nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
-  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;PENDULUM_NN_KERNEL=unset:")
+# Without OpenBLAS (PENDULUM_NN_BLAS=OFF, the arm64 cross build) the variables change nothing.
+if(TARGET pendulum_openblas)
+  add_test(NAME "nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
+  set_tests_properties("nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
+    ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;PENDULUM_NN_KERNEL=unset:")
+endif()
 
 add_executable(test_dqn test_dqn.cpp)
 target_link_libraries(test_dqn PRIVATE pendulum::dqn Catch2::Catch2WithMain)

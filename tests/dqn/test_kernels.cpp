@@ -119,9 +119,10 @@ TEST_CASE("nn: fused forward and backward equal the reference for every layer sh
 }
 
 TEST_CASE("nn: a short run of DQN updates follows the same path with every kernel") {
-  // Under an emulator (qemu, ten times slower) each kernel on 2 threads only and the determinism
-  // re-run for one kernel only: 5 runs of 300 updates instead of 11 (all of them took more than
-  // 1200 s there). The same checks on each run (fewer updates do not lower the loss enough).
+  // Under an emulator each kernel on 2 threads only, the determinism re-run for one kernel only,
+  // and batches of 64 instead of 256: qemu-user computes floating point in software, so these
+  // products run some 100 times slower there (4 runs at batch 256 took more than 1200 s). The same
+  // checks on each run (fewer updates do not lower the loss enough).
   const bool short_run = pendulum::testing::emulated();
   const int updates = 300;
   dqn::ReplayBuffer buffer(4000, 5);
@@ -135,7 +136,7 @@ TEST_CASE("nn: a short run of DQN updates follows the same path with every kerne
   auto train = [&](Kernel k, int threads) {
     nn::set_kernel(k);
     dqn::LearnerConfig lc;
-    lc.batch_size = 256;
+    lc.batch_size = short_run ? 64 : 256;
     lc.threads = threads;
     lc.target_cache = true;
     lc.replay_capacity = buffer.capacity();
