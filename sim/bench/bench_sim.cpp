@@ -1,6 +1,6 @@
 // One 50 ms step of the full model (the default switched integrator and, for comparison in the same run, the
-// former switched one with Dormand-Prince 5(4) outside the band, and Dormand-Prince everywhere) and of the
-// basic model.
+// previous default with RODAS4 where the cart is held, the former switched one with Dormand-Prince 5(4)
+// outside the band, and Dormand-Prince everywhere) and of the basic model.
 // Run: <build>/bin/bench_sim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -55,6 +55,8 @@ static void BM_Step(benchmark::State& bench, sim::ModelKind kind, sim::Integrato
 }
 BENCHMARK_CAPTURE(BM_Step, switched, sim::ModelKind::full, sim::IntegratorTolerance{})
     ->Name("full_model_step");
+BENCHMARK_CAPTURE(BM_Step, switched_rodas4, sim::ModelKind::full, sim::switched_rodas4_tolerance())
+    ->Name("full_model_step_switched_rodas4");
 BENCHMARK_CAPTURE(BM_Step, switched_dopri5, sim::ModelKind::full, sim::switched_dopri5_tolerance())
     ->Name("full_model_step_switched_dopri5");
 BENCHMARK_CAPTURE(BM_Step, dopri, sim::ModelKind::full, sim::dormand_prince_tolerance())
@@ -78,6 +80,8 @@ static void BM_StepHeld(benchmark::State& bench, sim::IntegratorTolerance tol) {
   bench.counters["rhs_per_step"] = benchmark::Counter(double(evaluations) / double(k));
 }
 BENCHMARK_CAPTURE(BM_StepHeld, switched, sim::IntegratorTolerance{})->Name("full_model_step_cart_held");
+BENCHMARK_CAPTURE(BM_StepHeld, switched_rodas4, sim::switched_rodas4_tolerance())
+    ->Name("full_model_step_cart_held_switched_rodas4");
 BENCHMARK_CAPTURE(BM_StepHeld, switched_dopri5, sim::switched_dopri5_tolerance())
     ->Name("full_model_step_cart_held_switched_dopri5");
 BENCHMARK_CAPTURE(BM_StepHeld, dopri, sim::dormand_prince_tolerance())

@@ -94,9 +94,32 @@ constexpr double c21 = -5.6688, c31 = -2.430093356833875, c32 = -0.2063599157091
                  c54 = 11.70890893206160, c61 = 8.083246795921522, c62 = -7.981132988064893,
                  c63 = -31.52159432874371, c64 = 16.31930543123136, c65 = -6.058818238834054;
 }  // namespace rodas
+// Rodas5 (G. Di Marzo, "Rodas5(4) - Methodes de Rosenbrock d'ordre 5(4) adaptees aux problemes
+// differentiels-algebriques", master's thesis, Univ. Geneva 1993): eight stages, order 5, embedded
+// order 4, L-stable and stiffly accurate, in RODAS4's form: stages 7 and 8 add their corrections
+// to the sixth stage's state, the 8th correction is the error estimate.
+namespace rodas5 {
+constexpr double gamma = 0.19;
+constexpr double a21 = 2.0, a31 = 3.040894194418781, a32 = 1.041747909077569, a41 = 2.576417536461461,
+                 a42 = 1.622083060776640, a43 = -0.9089668560264532, a51 = 2.760842080225597,
+                 a52 = 1.446624659844071, a53 = -0.3036980084553738, a54 = 0.2877498600325443,
+                 a61 = -14.09640773051259, a62 = 6.925207756232704, a63 = -41.47510893210728,
+                 a64 = 2.343771018586405, a65 = 24.13215229196062;
+constexpr double c21 = -10.31323885133993, c31 = -21.04823117650003, c32 = -7.234992135176716,
+                 c41 = 32.22751541853323, c42 = -4.943732386540191, c43 = 19.44922031041879,
+                 c51 = -20.69865579590063, c52 = -8.816374604402768, c53 = 1.260436877740897,
+                 c54 = -0.7495647613787146, c61 = -46.22004352711257, c62 = -17.49534862857472,
+                 c63 = -289.6389582892057, c64 = 93.60855400400906, c65 = 318.3822534212147,
+                 c71 = 34.20013733472935, c72 = -14.15535402717690, c73 = 57.82335640988400,
+                 c74 = 25.83362985412365, c75 = 1.408950972071624, c76 = -6.551835421242162,
+                 c81 = 42.57076742291101, c82 = -13.80770672017997, c83 = 93.98938432427124,
+                 c84 = 18.77919633714503, c85 = -31.58359187223370, c86 = -6.685968952921985,
+                 c87 = -5.810979938412932;
+}  // namespace rodas5
 // The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
 constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt (inside the band)
 constexpr double kFirstFractionOutside = 0.5;  // ... outside it, for the 8th-order method
+constexpr double kFirstFractionFifth = 0.2;    // ... inside it, where Rodas5 holds the cart
 constexpr double kBandEdge = 19.5;       // |sharpness * xdot| beyond which dry_tanh is exactly +-1
 constexpr double kBandLanding = 12.0;    // an explicit sub-step stopped at the edge ends here
 constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many tanh widths
@@ -202,6 +225,7 @@ double dop853_substep(const F& f, const Vec& y, const Vec& f0, double h, const I
 std::string_view to_string(Integrator method) {
   switch (method) {
     case Integrator::switched: return "switched";
+    case Integrator::switched_rodas4: return "switched-rodas4";
     case Integrator::switched_dopri5: return "switched-dopri5";
     case Integrator::dormand_prince: return "dormand-prince";
   }
@@ -209,10 +233,11 @@ std::string_view to_string(Integrator method) {
 }
 
 Integrator parse_integrator(std::string_view name) {
-  for (Integrator m : {Integrator::switched, Integrator::switched_dopri5, Integrator::dormand_prince})
+  for (Integrator m : {Integrator::switched, Integrator::switched_rodas4, Integrator::switched_dopri5,
+                       Integrator::dormand_prince})
     if (name == to_string(m)) return m;
   throw std::invalid_argument("integrator '" + std::string(name) +
-                              "': expected switched, switched-dopri5 or dormand-prince");
+                              "': expected switched, switched-rodas4, switched-dopri5 or dormand-prince");
 }
 
 double cart_force(const Parameters& p, double xdot, double voltage) {
@@ -352,8 +377,10 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   int evaluations = 1, accepted = 0, rejected = 0;
   // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
   // its rules, kept for before/after comparisons.
-  const bool eighth = tol_.method == Integrator::switched;
-  double h = T * (eighth && !band ? kFirstFractionOutside : kFirstFraction);
+  const bool eighth = tol_.method == Integrator::switched || tol_.method == Integrator::switched_rodas4;
+  // fifth: Rodas5 where the friction holds the cart (the default); otherwise RODAS4.
+  const bool fifth = tol_.method == Integrator::switched;
+  double h = T * (eighth && !band ? kFirstFractionOutside : fifth ? kFirstFractionFifth : kFirstFraction);
   double t = 0.0;
   // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
   // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
@@ -402,7 +429,54 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     Vec yn, fn;
     double err = 0.0, exponent;
     bool crossed = false;
-    if (band && !explicit_band) {
+    if (band && !explicit_band && fifth) {
+      using namespace rodas5;
+      exponent = 0.2;
+      const StageSolver solve(J, 1.0 / (h * gamma));
+      const double ih = 1.0 / h;
+      Vec u, r, f;
+      const Vec k1 = solve(f0);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a21 * k1[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c21 * k1[i]);
+      const Vec k2 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a31 * k1[i] + a32 * k2[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c31 * k1[i] + c32 * k2[i]);
+      const Vec k3 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a41 * k1[i] + a42 * k2[i] + a43 * k3[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c41 * k1[i] + c42 * k2[i] + c43 * k3[i]);
+      const Vec k4 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c51 * k1[i] + c52 * k2[i] + c53 * k3[i] + c54 * k4[i]);
+      const Vec k5 = solve(r);
+      for (int i = 0; i < 4; ++i)
+        u[i] = y[i] + a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c61 * k1[i] + c62 * k2[i] + c63 * k3[i] + c64 * k4[i] + c65 * k5[i]);
+      const Vec k6 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] += k6[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c71 * k1[i] + c72 * k2[i] + c73 * k3[i] + c74 * k4[i] + c75 * k5[i] + c76 * k6[i]);
+      const Vec k7 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] += k7[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c81 * k1[i] + c82 * k2[i] + c83 * k3[i] + c84 * k4[i] + c85 * k5[i] +
+                            c86 * k6[i] + c87 * k7[i]);
+      const Vec k8 = solve(r);  // the last stage's correction is the error estimate
+      evaluations += 7;
+      for (int i = 0; i < 4; ++i) {
+        yn[i] = u[i] + k8[i];
+        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+        err = std::max(err, std::fabs(k8[i]) / scale);
+      }
+    } else if (band && !explicit_band) {
       using namespace rodas;
       exponent = 0.25;
       const StageSolver solve(J, 1.0 / (h * gamma));
@@ -501,10 +575,11 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
                                      : 0.2;
       if (eighth && was_band && !explicit_band) {
         // Gustafsson's predictive controller (rodas.f, PRED = 1): where the error grows from one
-        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection.
+        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection
+        // (the exponent is 1/4 for RODAS4, 1/5 for Rodas5).
         if (h_previous > 0.0 && std::isfinite(err))
           grow = std::min(grow, std::clamp(0.9 * (h / h_previous) *
-                                               std::pow(err_previous / std::max(err * err, 1e-20), 0.25),
+                                               std::pow(err_previous / std::max(err * err, 1e-20), exponent),
                                            0.2, 5.0));
         h_previous = h;
         err_previous = std::max(1e-2, err);

@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
   std::string integrator = "switched";
   for (auto* sub : {roll, rep})
     sub->add_option("--integrator", integrator,
-                    "full model: switched (default) | switched-dopri5 | dormand-prince (the earlier "
+                    "full model: switched (default) | switched-rodas4 | switched-dopri5 | dormand-prince (the earlier "
                     "integrators, for comparison; sim/README.md)")
         ->capture_default_str();
 

@@ -195,7 +195,8 @@ TEST_CASE("sim: sin_cos is within 2 ulp of std::sin and std::cos at every angle"
 }
 
 TEST_CASE("sim: integrator names round-trip and an unknown one is refused") {
-  for (auto m : {sim::Integrator::switched, sim::Integrator::switched_dopri5, sim::Integrator::dormand_prince})
+  for (auto m : {sim::Integrator::switched, sim::Integrator::switched_rodas4, sim::Integrator::switched_dopri5,
+                 sim::Integrator::dormand_prince})
     CHECK(sim::parse_integrator(sim::to_string(m)) == m);
   CHECK_THROWS_WITH(sim::parse_integrator("rk4"), Catch::Contains("switched-dopri5"));
 }

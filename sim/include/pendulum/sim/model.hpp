@@ -68,13 +68,14 @@ StateRate rate(const Parameters& p, const State& s, double force);
 enum class Integrator {
   switched,          // Dormand-Prince 8(5,3) wherever it is stable (outside the dry friction's tanh
                      // band and through it, each sub-step within reach of the tanh's curvature),
-                     // RODAS4 (linearly implicit, exact Jacobian, L-stable) where the friction holds
-                     // the cart; the band edge located as an event
+                     // Rodas5 (linearly implicit, order 5(4), exact Jacobian, L-stable) where the
+                     // friction holds the cart; the band edge located as an event
+  switched_rodas4,   // the previous default: the same with RODAS4 (order 4(3)) where the cart is held
   switched_dopri5,   // an earlier default: Dormand-Prince 5(4) outside the band, RODAS4 all through it
   dormand_prince,    // explicit Dormand-Prince 5(4) everywhere: the first integrator
 };
 std::string_view to_string(Integrator method);
-// "switched" | "switched-dopri5" | "dormand-prince"; throws std::invalid_argument
+// "switched" | "switched-rodas4" | "switched-dopri5" | "dormand-prince"; throws std::invalid_argument
 Integrator parse_integrator(std::string_view name);
 
 // Error allowed per adaptive sub-step of the full model, |err_i| <= abs + rel * |y_i|, and the
@@ -89,6 +90,7 @@ struct IntegratorTolerance {
 // everywhere (fails the stick-slip stress set), and the former switched one.
 inline IntegratorTolerance dormand_prince_tolerance() { return {5e-9, 0.0, Integrator::dormand_prince}; }
 inline IntegratorTolerance switched_dopri5_tolerance() { return {5e-9, 0.0, Integrator::switched_dopri5}; }
+inline IntegratorTolerance switched_rodas4_tolerance() { return {5e-9, 0.0, Integrator::switched_rodas4}; }
 
 struct StepStats {
   int rhs_evaluations = 0;
