@@ -137,6 +137,7 @@ constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this 
 constexpr double kReachSlack = 1.5;    // a stage beyond this many reaches is an event (halved);
 constexpr double kExplicitStability = 3.0;  // h * stiffness at most this: half dop853's real
                                             // stability interval (-6.4, 0)
+constexpr double kExplicitStability6 = 2.4;  // ... and half Verner 6(5)'s, (-4.9, 0)
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
 namespace dopri {
@@ -216,6 +217,68 @@ double dop853_substep(const F& f, const Vec& y, const Vec& f0, double h, const I
     const double e = d > 0.0 ? h * s5 * s5 / d : 0.0;
     const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
     err = std::max(err, e / scale);
+  }
+  return err;
+}
+
+// Verner's "most efficient" 6(5) pair (J. H. Verner, Numer. Algorithms 53 (2010), his published
+// coefficients rounded to double): nine stages, the ninth at the solution (FSAL), order 6, error
+// estimated from the embedded 5th-order solution. Real stability interval about (-4.9, 0).
+namespace vern6 {
+constexpr double a21 = 0.06, a31 = 0.019239962962962962, a32 = 0.07669337037037037, a41 = 0.035975,
+                 a43 = 0.107925, a51 = 1.3186834152331484, a53 = -5.042058063628562,
+                 a54 = 4.220674648395414, a61 = -41.87259166432751, a63 = 159.43256216313748,
+                 a64 = -122.11921356501004, a65 = 5.531743066200053, a71 = -54.430156935316504,
+                 a73 = 207.06725136501848, a74 = -158.61081378459, a75 = 6.991816585950242,
+                 a76 = -0.01859723106220323, a81 = -54.66374178728198, a83 = 207.95280625538936,
+                 a84 = -159.2889574744995, a85 = 7.018743740796944, a86 = -0.018338785905045722,
+                 a87 = -0.0005119484997882099, a91 = 0.03438957868357036, a94 = 0.25826245556335037,
+                 a95 = 0.4209371189673537, a96 = 4.40539646966931, a97 = -176.48311902429865,
+                 a98 = 172.36413340141507;
+constexpr double e1 = 0.008623404282200854, e4 = -0.019434029953152708, e5 = 0.028450072588037983,
+                 e6 = -2.1097110610652914, e7 = 103.45854289996397, e8 = -101.39980461914912,
+                 e9 = 0.03333333333333333;
+}  // namespace vern6
+
+// One Verner 6(5) sub-step, as dop853_substep (8 new evaluations instead of 12).
+template <class F, class Stage>
+double vern6_substep(const F& f, const Vec& y, const Vec& k1, double h, const IntegratorTolerance& tol,
+                     Vec& yn, Vec& fn, Stage&& stage) {
+  using namespace vern6;
+  Vec u;
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * a21 * k1[i];
+  stage(u);
+  const Vec k2 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
+  stage(u);
+  const Vec k3 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a41 * k1[i] + a43 * k3[i]);
+  stage(u);
+  const Vec k4 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a51 * k1[i] + a53 * k3[i] + a54 * k4[i]);
+  stage(u);
+  const Vec k5 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a61 * k1[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
+  stage(u);
+  const Vec k6 = f(u);
+  for (int i = 0; i < 4; ++i)
+    u[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
+  stage(u);
+  const Vec k7 = f(u);
+  for (int i = 0; i < 4; ++i)
+    u[i] = y[i] + h * (a81 * k1[i] + a83 * k3[i] + a84 * k4[i] + a85 * k5[i] + a86 * k6[i] + a87 * k7[i]);
+  stage(u);
+  const Vec k8 = f(u);
+  for (int i = 0; i < 4; ++i)
+    yn[i] = y[i] + h * (a91 * k1[i] + a94 * k4[i] + a95 * k5[i] + a96 * k6[i] + a97 * k7[i] + a98 * k8[i]);
+  stage(yn);
+  fn = f(yn);
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double e =
+        h * (e1 * k1[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i] + e8 * k8[i] + e9 * fn[i]);
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, std::fabs(e) / scale);
   }
   return err;
 }
@@ -378,7 +441,8 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
   // its rules, kept for before/after comparisons.
   const bool eighth = tol_.method == Integrator::switched || tol_.method == Integrator::switched_rodas4;
-  // fifth: Rodas5 where the friction holds the cart (the default); otherwise RODAS4.
+  // fifth: Rodas5 where the friction holds the cart and Verner 6(5) through transits (the default);
+  // otherwise RODAS4 and dop853.
   const bool fifth = tol_.method == Integrator::switched;
   double h = T * (eighth && !band ? kFirstFractionOutside : fifth ? kFirstFractionFifth : kFirstFraction);
   double t = 0.0;
@@ -403,9 +467,20 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     // Inside the band: dop853 where its sub-step, kept within reach of the tanh's curvature, is
     // stable; RODAS4 otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
     // the sub-step may come to).
-    bool explicit_band = false;
+    bool explicit_band = false, transit = false;
     double reach = 0.0;  // of this explicit sub-step, in u
     if (eighth && band) {
+      // A transit: the rest of the cart's acceleration exceeds what the friction can oppose, so
+      // the cart crosses the band (a reversal, a breakaway) rather than coming to rest in it. Its
+      // sub-steps are limited by the reach rule below, not by accuracy, and there the 6th-order
+      // pair is cheaper than the 8th; where the cart may stick, the sub-steps are limited by
+      // accuracy (the approach to the stuck velocity), where the 8th-order pair is cheaper.
+      if (fifth) {
+        const double sn = sin_cos(y[2]).sin;
+        const double friction = p_.M_cart * p_.f_c / (p_.M_cart + p_.m_pole * sn * sn);
+        const double rest = f0[1] + friction * dry_tanh(p_.dry_sharpness * y[1]);
+        transit = std::fabs(rest) > friction * (1.0 + std::fabs(force_noise));
+      }
       const double u0 = p_.dry_sharpness * y[1];
       const bool outward = f0[1] * y[1] > 0.0;
       reach = kReach * std::sqrt(u0 * u0 + 2.4674011002723395);  // pi^2 / 4
@@ -415,7 +490,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double nearest = outward ? std::fabs(u0) : std::max(0.0, std::fabs(u0) - kReachSlack * reach);
       const double sech = 1.0 / std::cosh(nearest);
       const double stiffness = p_.dry_sharpness * p_.f_c * (1.0 + std::fabs(force_noise)) * sech * sech + p_.inv_tau;
-      if (h_explicit * stiffness <= kExplicitStability) {
+      if (h_explicit * stiffness <= (transit ? kExplicitStability6 : kExplicitStability)) {
         explicit_band = true;
         h = h_explicit;
       }
@@ -519,8 +594,14 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         if (explicit_band) crossed = crossed || std::fabs(w[1] - v) > reach_v;  // beyond the reach
         else if (has_band) crossed = crossed || w[1] * v <= 0.0 || std::fabs(w[1]) < floor;
       };
-      err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
-      evaluations += dop853::kStages;
+      if (explicit_band && transit) {
+        exponent = 1.0 / 6;
+        err = vern6_substep(rhs, y, f0, h, tol_, yn, fn, event);
+        evaluations += 8;
+      } else {
+        err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
+        evaluations += dop853::kStages;
+      }
     } else {
       using namespace dopri;
       exponent = 0.2;
