@@ -128,9 +128,9 @@ constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many t
 // sub-step (a stage or the end below this, as a fraction of the landing level) is an event too.
 constexpr double kExplicitFloor = 0.66;
 constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
-// Inside the band dop853 goes on wherever the friction is not stiff at the sub-step that the
-// tanh's curvature needs (a transit, a breakaway, the approach to sticking); RODAS4 only where it is
-// (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
+// Inside the band explicit sub-steps go on wherever the friction is not stiff at the sub-step that
+// the tanh's curvature needs (a transit, a breakaway, the approach to sticking); Rodas5 (RODAS4 in
+// the previous default) only where it is (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
 constexpr double kReach = 0.4;  // it moves u by at most this fraction of u's distance from tanh's
                                 // nearest poles (+-i pi/2), where the Taylor expansion converges,
 constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
@@ -415,12 +415,14 @@ State Simulator::step_dormand_prince(const State& s, double voltage, double forc
 // (stiffness k f_c sech^2(k xdot)); beyond |1000 xdot| = 19.5 (the band) tanh is exactly +-1 in
 // double precision and the right-hand side is smooth and non-stiff (|J| ~ 20 1/s). So:
 //  - outside the band: dop853, FSAL, error-controlled: 2-3 sub-steps per dt;
-//  - inside the band, dop853 as well wherever it is stable at a sub-step that stays within reach of
-//    the tanh's curvature (kReach: the stages stay where its Taylor series converges, so the
-//    estimate sees the curvature): every passage through the band, which needs short sub-steps
-//    for accuracy anyway;
-//  - RODAS4 (linearly implicit, exact Jacobian, L-stable) where such a sub-step would not be
-//    stable: the cart held, where the sub-step then follows the pendulum, not the friction;
+//  - inside the band, explicit sub-steps as well wherever they are stable at a sub-step that stays
+//    within reach of the tanh's curvature (kReach: the stages stay where its Taylor series
+//    converges, so the estimate sees the curvature): every passage through the band, which needs
+//    short sub-steps for accuracy anyway; Verner 6(5) in a transit (reach-limited sub-steps, where
+//    the cheaper pair costs no extra ones), dop853 where the cart may stick (accuracy-limited);
+//  - Rodas5 (linearly implicit, order 5(4), exact Jacobian, L-stable; RODAS4 in switched-rodas4)
+//    where such a sub-step would not be stable: the cart held, where the sub-step then follows
+//    the pendulum, not the friction;
 //  - the band edge from outside is an event: an explicit sub-step that would carry xdot across
 //    the band or deep into it (the first integrator's failure: its error estimate did not see
 //    the switch it stepped over) is retried so that it ends just inside, at the landing level.
@@ -464,8 +466,8 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double ratio = (std::copysign(landing, y[1]) - v_inf) / (y[1] - v_inf);
       if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
     }
-    // Inside the band: dop853 where its sub-step, kept within reach of the tanh's curvature, is
-    // stable; RODAS4 otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
+    // Inside the band: an explicit sub-step where it, kept within reach of the tanh's curvature, is
+    // stable; Rodas5 (RODAS4) otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
     // the sub-step may come to).
     bool explicit_band = false, transit = false;
     double reach = 0.0;  // of this explicit sub-step, in u
