@@ -130,7 +130,8 @@ constexpr double kExplicitFloor = 0.66;
 constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
 // Inside the band explicit sub-steps go on wherever the friction is not stiff at the sub-step that
 // the tanh's curvature needs (a transit, a breakaway, the approach to sticking); Rodas5 (RODAS4 in
-// the previous default) only where it is (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
+// the previous default) only where it is (the cart held). The rules of such an explicit sub-step,
+// in the tanh's argument u = k xdot:
 constexpr double kReach = 0.4;  // it moves u by at most this fraction of u's distance from tanh's
                                 // nearest poles (+-i pi/2), where the Taylor expansion converges,
 constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
@@ -467,8 +468,8 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
     }
     // Inside the band: an explicit sub-step where it, kept within reach of the tanh's curvature, is
-    // stable; Rodas5 (RODAS4) otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
-    // the sub-step may come to).
+    // stable; Rodas5 (RODAS4) otherwise (the friction's stiffness, k f_c sech^2 u, is that of the
+    // nearest u the sub-step may come to).
     bool explicit_band = false, transit = false;
     double reach = 0.0;  // of this explicit sub-step, in u
     if (eighth && band) {
@@ -539,7 +540,8 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       for (int i = 0; i < 4; ++i) u[i] += k6[i];
       f = rhs(u);
       for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c71 * k1[i] + c72 * k2[i] + c73 * k3[i] + c74 * k4[i] + c75 * k5[i] + c76 * k6[i]);
+        r[i] = f[i] + ih * (c71 * k1[i] + c72 * k2[i] + c73 * k3[i] + c74 * k4[i] + c75 * k5[i] +
+                            c76 * k6[i]);
       const Vec k7 = solve(r);
       for (int i = 0; i < 4; ++i) u[i] += k7[i];
       f = rhs(u);
