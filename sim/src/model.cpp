@@ -94,9 +94,32 @@ constexpr double c21 = -5.6688, c31 = -2.430093356833875, c32 = -0.2063599157091
                  c54 = 11.70890893206160, c61 = 8.083246795921522, c62 = -7.981132988064893,
                  c63 = -31.52159432874371, c64 = 16.31930543123136, c65 = -6.058818238834054;
 }  // namespace rodas
+// Rodas5 (G. Di Marzo, "Rodas5(4) - Methodes de Rosenbrock d'ordre 5(4) adaptees aux problemes
+// differentiels-algebriques", master's thesis, Univ. Geneva 1993): eight stages, order 5, embedded
+// order 4, L-stable and stiffly accurate, in RODAS4's form: stages 7 and 8 add their corrections
+// to the sixth stage's state, the 8th correction is the error estimate.
+namespace rodas5 {
+constexpr double gamma = 0.19;
+constexpr double a21 = 2.0, a31 = 3.040894194418781, a32 = 1.041747909077569, a41 = 2.576417536461461,
+                 a42 = 1.622083060776640, a43 = -0.9089668560264532, a51 = 2.760842080225597,
+                 a52 = 1.446624659844071, a53 = -0.3036980084553738, a54 = 0.2877498600325443,
+                 a61 = -14.09640773051259, a62 = 6.925207756232704, a63 = -41.47510893210728,
+                 a64 = 2.343771018586405, a65 = 24.13215229196062;
+constexpr double c21 = -10.31323885133993, c31 = -21.04823117650003, c32 = -7.234992135176716,
+                 c41 = 32.22751541853323, c42 = -4.943732386540191, c43 = 19.44922031041879,
+                 c51 = -20.69865579590063, c52 = -8.816374604402768, c53 = 1.260436877740897,
+                 c54 = -0.7495647613787146, c61 = -46.22004352711257, c62 = -17.49534862857472,
+                 c63 = -289.6389582892057, c64 = 93.60855400400906, c65 = 318.3822534212147,
+                 c71 = 34.20013733472935, c72 = -14.15535402717690, c73 = 57.82335640988400,
+                 c74 = 25.83362985412365, c75 = 1.408950972071624, c76 = -6.551835421242162,
+                 c81 = 42.57076742291101, c82 = -13.80770672017997, c83 = 93.98938432427124,
+                 c84 = 18.77919633714503, c85 = -31.58359187223370, c86 = -6.685968952921985,
+                 c87 = -5.810979938412932;
+}  // namespace rodas5
 // The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
 constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt (inside the band)
 constexpr double kFirstFractionOutside = 0.5;  // ... outside it, for the 8th-order method
+constexpr double kFirstFractionFifth = 0.2;    // ... inside it, where Rodas5 holds the cart
 constexpr double kBandEdge = 19.5;       // |sharpness * xdot| beyond which dry_tanh is exactly +-1
 constexpr double kBandLanding = 12.0;    // an explicit sub-step stopped at the edge ends here
 constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many tanh widths
@@ -105,15 +128,17 @@ constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many t
 // sub-step (a stage or the end below this, as a fraction of the landing level) is an event too.
 constexpr double kExplicitFloor = 0.66;
 constexpr double kGrowMax8 = 10.0;  // step growth limit of the 8th-order method (dop853 uses 6-10)
-// Inside the band dop853 goes on wherever the friction is not stiff at the sub-step that the
-// tanh's curvature needs (a transit, a breakaway, the approach to sticking); RODAS4 only where it is
-// (the cart held). The rules of such an explicit sub-step, in the tanh's argument u = k xdot:
+// Inside the band explicit sub-steps go on wherever the friction is not stiff at the sub-step that
+// the tanh's curvature needs (a transit, a breakaway, the approach to sticking); Rodas5 (RODAS4 in
+// the previous default) only where it is (the cart held). The rules of such an explicit sub-step,
+// in the tanh's argument u = k xdot:
 constexpr double kReach = 0.4;  // it moves u by at most this fraction of u's distance from tanh's
                                 // nearest poles (+-i pi/2), where the Taylor expansion converges,
 constexpr double kReachOutward = 2.0;  // or, moving away from the centre, this fraction of |u|;
 constexpr double kReachSlack = 1.5;    // a stage beyond this many reaches is an event (halved);
 constexpr double kExplicitStability = 3.0;  // h * stiffness at most this: half dop853's real
                                             // stability interval (-6.4, 0)
+constexpr double kExplicitStability6 = 2.4;  // ... and half Verner 6(5)'s, (-4.9, 0)
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980), FSAL.
 namespace dopri {
@@ -197,11 +222,74 @@ double dop853_substep(const F& f, const Vec& y, const Vec& f0, double h, const I
   return err;
 }
 
+// Verner's "most efficient" 6(5) pair (J. H. Verner, Numer. Algorithms 53 (2010), his published
+// coefficients rounded to double): nine stages, the ninth at the solution (FSAL), order 6, error
+// estimated from the embedded 5th-order solution. Real stability interval about (-4.9, 0).
+namespace vern6 {
+constexpr double a21 = 0.06, a31 = 0.019239962962962962, a32 = 0.07669337037037037, a41 = 0.035975,
+                 a43 = 0.107925, a51 = 1.3186834152331484, a53 = -5.042058063628562,
+                 a54 = 4.220674648395414, a61 = -41.87259166432751, a63 = 159.43256216313748,
+                 a64 = -122.11921356501004, a65 = 5.531743066200053, a71 = -54.430156935316504,
+                 a73 = 207.06725136501848, a74 = -158.61081378459, a75 = 6.991816585950242,
+                 a76 = -0.01859723106220323, a81 = -54.66374178728198, a83 = 207.95280625538936,
+                 a84 = -159.2889574744995, a85 = 7.018743740796944, a86 = -0.018338785905045722,
+                 a87 = -0.0005119484997882099, a91 = 0.03438957868357036, a94 = 0.25826245556335037,
+                 a95 = 0.4209371189673537, a96 = 4.40539646966931, a97 = -176.48311902429865,
+                 a98 = 172.36413340141507;
+constexpr double e1 = 0.008623404282200854, e4 = -0.019434029953152708, e5 = 0.028450072588037983,
+                 e6 = -2.1097110610652914, e7 = 103.45854289996397, e8 = -101.39980461914912,
+                 e9 = 0.03333333333333333;
+}  // namespace vern6
+
+// One Verner 6(5) sub-step, as dop853_substep (8 new evaluations instead of 12).
+template <class F, class Stage>
+double vern6_substep(const F& f, const Vec& y, const Vec& k1, double h, const IntegratorTolerance& tol,
+                     Vec& yn, Vec& fn, Stage&& stage) {
+  using namespace vern6;
+  Vec u;
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * a21 * k1[i];
+  stage(u);
+  const Vec k2 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
+  stage(u);
+  const Vec k3 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a41 * k1[i] + a43 * k3[i]);
+  stage(u);
+  const Vec k4 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a51 * k1[i] + a53 * k3[i] + a54 * k4[i]);
+  stage(u);
+  const Vec k5 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a61 * k1[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
+  stage(u);
+  const Vec k6 = f(u);
+  for (int i = 0; i < 4; ++i)
+    u[i] = y[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
+  stage(u);
+  const Vec k7 = f(u);
+  for (int i = 0; i < 4; ++i)
+    u[i] = y[i] + h * (a81 * k1[i] + a83 * k3[i] + a84 * k4[i] + a85 * k5[i] + a86 * k6[i] + a87 * k7[i]);
+  stage(u);
+  const Vec k8 = f(u);
+  for (int i = 0; i < 4; ++i)
+    yn[i] = y[i] + h * (a91 * k1[i] + a94 * k4[i] + a95 * k5[i] + a96 * k6[i] + a97 * k7[i] + a98 * k8[i]);
+  stage(yn);
+  fn = f(yn);
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double e =
+        h * (e1 * k1[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i] + e8 * k8[i] + e9 * fn[i]);
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, std::fabs(e) / scale);
+  }
+  return err;
+}
+
 }  // namespace
 
 std::string_view to_string(Integrator method) {
   switch (method) {
     case Integrator::switched: return "switched";
+    case Integrator::switched_rodas4: return "switched-rodas4";
     case Integrator::switched_dopri5: return "switched-dopri5";
     case Integrator::dormand_prince: return "dormand-prince";
   }
@@ -209,10 +297,11 @@ std::string_view to_string(Integrator method) {
 }
 
 Integrator parse_integrator(std::string_view name) {
-  for (Integrator m : {Integrator::switched, Integrator::switched_dopri5, Integrator::dormand_prince})
+  for (Integrator m : {Integrator::switched, Integrator::switched_rodas4, Integrator::switched_dopri5,
+                       Integrator::dormand_prince})
     if (name == to_string(m)) return m;
   throw std::invalid_argument("integrator '" + std::string(name) +
-                              "': expected switched, switched-dopri5 or dormand-prince");
+                              "': expected switched, switched-rodas4, switched-dopri5 or dormand-prince");
 }
 
 double cart_force(const Parameters& p, double xdot, double voltage) {
@@ -327,12 +416,14 @@ State Simulator::step_dormand_prince(const State& s, double voltage, double forc
 // (stiffness k f_c sech^2(k xdot)); beyond |1000 xdot| = 19.5 (the band) tanh is exactly +-1 in
 // double precision and the right-hand side is smooth and non-stiff (|J| ~ 20 1/s). So:
 //  - outside the band: dop853, FSAL, error-controlled: 2-3 sub-steps per dt;
-//  - inside the band, dop853 as well wherever it is stable at a sub-step that stays within reach of
-//    the tanh's curvature (kReach: the stages stay where its Taylor series converges, so the
-//    estimate sees the curvature): every passage through the band, which needs short sub-steps
-//    for accuracy anyway;
-//  - RODAS4 (linearly implicit, exact Jacobian, L-stable) where such a sub-step would not be
-//    stable: the cart held, where the sub-step then follows the pendulum, not the friction;
+//  - inside the band, explicit sub-steps as well wherever they are stable at a sub-step that stays
+//    within reach of the tanh's curvature (kReach: the stages stay where its Taylor series
+//    converges, so the estimate sees the curvature): every passage through the band, which needs
+//    short sub-steps for accuracy anyway; Verner 6(5) in a transit (reach-limited sub-steps, where
+//    the cheaper pair costs no extra ones), dop853 where the cart may stick (accuracy-limited);
+//  - Rodas5 (linearly implicit, order 5(4), exact Jacobian, L-stable; RODAS4 in switched-rodas4)
+//    where such a sub-step would not be stable: the cart held, where the sub-step then follows
+//    the pendulum, not the friction;
 //  - the band edge from outside is an event: an explicit sub-step that would carry xdot across
 //    the band or deep into it (the first integrator's failure: its error estimate did not see
 //    the switch it stepped over) is retried so that it ends just inside, at the landing level.
@@ -352,8 +443,11 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   int evaluations = 1, accepted = 0, rejected = 0;
   // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
   // its rules, kept for before/after comparisons.
-  const bool eighth = tol_.method == Integrator::switched;
-  double h = T * (eighth && !band ? kFirstFractionOutside : kFirstFraction);
+  const bool eighth = tol_.method == Integrator::switched || tol_.method == Integrator::switched_rodas4;
+  // fifth: Rodas5 where the friction holds the cart and Verner 6(5) through transits (the default);
+  // otherwise RODAS4 and dop853.
+  const bool fifth = tol_.method == Integrator::switched;
+  double h = T * (eighth && !band ? kFirstFractionOutside : fifth ? kFirstFractionFifth : kFirstFraction);
   double t = 0.0;
   // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
   // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
@@ -373,12 +467,23 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double ratio = (std::copysign(landing, y[1]) - v_inf) / (y[1] - v_inf);
       if (ratio > 0.0 && ratio < 1.0) h = std::min(h, -std::log(ratio) / rate);
     }
-    // Inside the band: dop853 where its sub-step, kept within reach of the tanh's curvature, is
-    // stable; RODAS4 otherwise (the friction's stiffness, k f_c sech^2 u, is that of the nearest u
-    // the sub-step may come to).
-    bool explicit_band = false;
+    // Inside the band: an explicit sub-step where it, kept within reach of the tanh's curvature, is
+    // stable; Rodas5 (RODAS4) otherwise (the friction's stiffness, k f_c sech^2 u, is that of the
+    // nearest u the sub-step may come to).
+    bool explicit_band = false, transit = false;
     double reach = 0.0;  // of this explicit sub-step, in u
     if (eighth && band) {
+      // A transit: the rest of the cart's acceleration exceeds what the friction can oppose, so
+      // the cart crosses the band (a reversal, a breakaway) rather than coming to rest in it. Its
+      // sub-steps are limited by the reach rule below, not by accuracy, and there the 6th-order
+      // pair is cheaper than the 8th; where the cart may stick, the sub-steps are limited by
+      // accuracy (the approach to the stuck velocity), where the 8th-order pair is cheaper.
+      if (fifth) {
+        const double sn = sin_cos(y[2]).sin;
+        const double friction = p_.M_cart * p_.f_c / (p_.M_cart + p_.m_pole * sn * sn);
+        const double rest = f0[1] + friction * dry_tanh(p_.dry_sharpness * y[1]);
+        transit = std::fabs(rest) > friction * (1.0 + std::fabs(force_noise));
+      }
       const double u0 = p_.dry_sharpness * y[1];
       const bool outward = f0[1] * y[1] > 0.0;
       reach = kReach * std::sqrt(u0 * u0 + 2.4674011002723395);  // pi^2 / 4
@@ -388,7 +493,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double nearest = outward ? std::fabs(u0) : std::max(0.0, std::fabs(u0) - kReachSlack * reach);
       const double sech = 1.0 / std::cosh(nearest);
       const double stiffness = p_.dry_sharpness * p_.f_c * (1.0 + std::fabs(force_noise)) * sech * sech + p_.inv_tau;
-      if (h_explicit * stiffness <= kExplicitStability) {
+      if (h_explicit * stiffness <= (transit ? kExplicitStability6 : kExplicitStability)) {
         explicit_band = true;
         h = h_explicit;
       }
@@ -402,7 +507,55 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     Vec yn, fn;
     double err = 0.0, exponent;
     bool crossed = false;
-    if (band && !explicit_band) {
+    if (band && !explicit_band && fifth) {
+      using namespace rodas5;
+      exponent = 0.2;
+      const StageSolver solve(J, 1.0 / (h * gamma));
+      const double ih = 1.0 / h;
+      Vec u, r, f;
+      const Vec k1 = solve(f0);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a21 * k1[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c21 * k1[i]);
+      const Vec k2 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a31 * k1[i] + a32 * k2[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c31 * k1[i] + c32 * k2[i]);
+      const Vec k3 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a41 * k1[i] + a42 * k2[i] + a43 * k3[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c41 * k1[i] + c42 * k2[i] + c43 * k3[i]);
+      const Vec k4 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] = y[i] + a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c51 * k1[i] + c52 * k2[i] + c53 * k3[i] + c54 * k4[i]);
+      const Vec k5 = solve(r);
+      for (int i = 0; i < 4; ++i)
+        u[i] = y[i] + a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c61 * k1[i] + c62 * k2[i] + c63 * k3[i] + c64 * k4[i] + c65 * k5[i]);
+      const Vec k6 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] += k6[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c71 * k1[i] + c72 * k2[i] + c73 * k3[i] + c74 * k4[i] + c75 * k5[i] +
+                            c76 * k6[i]);
+      const Vec k7 = solve(r);
+      for (int i = 0; i < 4; ++i) u[i] += k7[i];
+      f = rhs(u);
+      for (int i = 0; i < 4; ++i)
+        r[i] = f[i] + ih * (c81 * k1[i] + c82 * k2[i] + c83 * k3[i] + c84 * k4[i] + c85 * k5[i] +
+                            c86 * k6[i] + c87 * k7[i]);
+      const Vec k8 = solve(r);  // the last stage's correction is the error estimate
+      evaluations += 7;
+      for (int i = 0; i < 4; ++i) {
+        yn[i] = u[i] + k8[i];
+        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+        err = std::max(err, std::fabs(k8[i]) / scale);
+      }
+    } else if (band && !explicit_band) {
       using namespace rodas;
       exponent = 0.25;
       const StageSolver solve(J, 1.0 / (h * gamma));
@@ -445,8 +598,14 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         if (explicit_band) crossed = crossed || std::fabs(w[1] - v) > reach_v;  // beyond the reach
         else if (has_band) crossed = crossed || w[1] * v <= 0.0 || std::fabs(w[1]) < floor;
       };
-      err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
-      evaluations += dop853::kStages;
+      if (explicit_band && transit) {
+        exponent = 1.0 / 6;
+        err = vern6_substep(rhs, y, f0, h, tol_, yn, fn, event);
+        evaluations += 8;
+      } else {
+        err = dop853_substep(rhs, y, f0, h, tol_, yn, fn, event);
+        evaluations += dop853::kStages;
+      }
     } else {
       using namespace dopri;
       exponent = 0.2;
@@ -501,10 +660,11 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
                                      : 0.2;
       if (eighth && was_band && !explicit_band) {
         // Gustafsson's predictive controller (rodas.f, PRED = 1): where the error grows from one
-        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection.
+        // sub-step to the next (the cart nearing the tanh's centre), shrink before a rejection
+        // (the exponent is 1/4 for RODAS4, 1/5 for Rodas5).
         if (h_previous > 0.0 && std::isfinite(err))
           grow = std::min(grow, std::clamp(0.9 * (h / h_previous) *
-                                               std::pow(err_previous / std::max(err * err, 1e-20), 0.25),
+                                               std::pow(err_previous / std::max(err * err, 1e-20), exponent),
                                            0.2, 5.0));
         h_previous = h;
         err_previous = std::max(1e-2, err);
