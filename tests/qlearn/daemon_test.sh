@@ -30,4 +30,24 @@ cmp -s "$tmp/remote/inference.csv" "$tmp/local/inference.csv" || lli_fail "remot
 # eval through the daemon too.
 "$qlearn" eval --checkpoint "$tmp/remote/checkpoint.bin" --env "$endpoint" > "$tmp/eval.json" || lli_fail "eval through the daemon"
 grep -q '"score"' "$tmp/eval.json" || lli_fail "eval printed no score"
+
+# Every step of the greedy episodes (Fig. 4d): the daemon's (GenericEnv) and the fast twin's
+# (FastTwin, state and voltage taken beside its step) are the same rows, and each episode's rewards
+# add up to the return eval reports.
+"$qlearn" eval --checkpoint "$tmp/remote/checkpoint.bin" --env "$endpoint" --trajectory "$tmp/traj-remote.csv" \
+  > "$tmp/eval-traj.json" || lli_fail "eval --trajectory through the daemon"
+"$qlearn" eval --checkpoint "$tmp/remote/checkpoint.bin" --env local --trajectory "$tmp/traj-local.csv" \
+  > /dev/null || lli_fail "eval --trajectory on the local twin"
+cmp -s "$tmp/traj-remote.csv" "$tmp/traj-local.csv" || lli_fail "daemon and local trajectories differ"
+/usr/bin/python3 - "$tmp/eval-traj.json" "$tmp/traj-local.csv" <<'PY' || lli_fail "trajectory does not match eval's returns"
+import csv, json, sys
+ev = json.load(open(sys.argv[1]))
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == sum(int(n) + 1 for n in ev["lengths"]), (len(rows), ev["lengths"])
+for k, (ret, n) in enumerate(zip(ev["returns"], ev["lengths"])):
+    ep = [r for r in rows if int(r["episode_index"]) == k]
+    assert int(ep[0]["step"]) == 0 and float(ep[0]["theta"]) == ev["theta0"][k]
+    assert abs(sum(float(r["reward"]) for r in ep) / 800 - ret) < 1e-12, (k, ret)
+    assert {float(r["voltage"]) for r in ep[1:]} <= {-8.47, 0.0, 8.47}
+PY
 echo "daemon ok"

@@ -223,7 +223,7 @@ int cmd_train(const TrainArgs& a) {
 
 // ---------------------------------------------------------------- eval
 struct EvalArgs {
-  std::string checkpoint, config, env, out;
+  std::string checkpoint, config, env, out, trajectory;
   std::vector<std::string> sets;
 };
 
@@ -275,7 +275,14 @@ Agent agent_of_checkpoint(const EvalArgs& a, const char* program) {
 int cmd_eval(const EvalArgs& a) {
   const Agent agent = agent_of_checkpoint(a, "pendulum-qlearn eval");
   RunConfig cfg = agent.config();
-  const EvalResult r = with_environment(cfg, [&](auto& env, auto&) { return agent.evaluate(env); });
+  std::vector<experiment::TrajectoryRow> rows;
+  experiment::EvalHooks hooks;
+  if (!a.trajectory.empty()) hooks.trajectory = [&](const experiment::TrajectoryRow& row) { rows.push_back(row); };
+  const EvalResult r = with_environment(cfg, [&](auto& env, auto&) {
+    if (a.trajectory.empty()) return agent.evaluate(env);
+    TracedEnv traced(env, cfg.model.U);
+    return agent.evaluate(traced, hooks);
+  });
   std::vector<double> returns, lengths, thetas;
   for (const auto& e : r.episodes) {
     returns.push_back(e.normalised_return);
@@ -291,6 +298,7 @@ int cmd_eval(const EvalArgs& a) {
       .set("lengths", lengths);
   std::fputs(out.text().c_str(), stdout);
   if (!a.out.empty()) experiment::write_inference_csv(a.out, agent.progress().steps, r);
+  if (!a.trajectory.empty()) experiment::write_trajectory_csv(a.trajectory, rows);
   return 0;
 }
 
@@ -430,6 +438,7 @@ int main_cli(int argc, char** argv) {
   add_checkpoint_options(eval, ea);
   eval->add_option("--env", ea.env, "local or tcp://host:port (default: the configuration's env.endpoint)");
   eval->add_option("--out", ea.out, "also write the episodes as CSV, inference.csv columns (default: none)");
+  eval->add_option("--trajectory", ea.trajectory, "write every step of every episode to this CSV, as pendulum-dqn eval (default: none)");
   eval->footer("Example: pendulum-qlearn eval --checkpoint runs/q10/qtable_best.bin");
 
   RobustnessArgs ra;

@@ -203,12 +203,14 @@ class Agent {
     return true;
   }
 
-  // The greedy episodes of the evaluation protocol (docs/evaluation.md).
+  // The greedy episodes of the evaluation protocol (docs/evaluation.md); `hooks.trajectory` gets
+  // every step where the environment reports its state (TracedEnv).
   template <class Env>
-  EvalResult evaluate(Env& env) const {
+  EvalResult evaluate(Env& env, const experiment::EvalHooks& hooks = {}) const {
     if constexpr (requires { env.begin_evaluation(); }) env.begin_evaluation();
     return experiment::evaluate(env, config_.eval, config_.task.episode_steps,
-                                [this](const sim::Observation& o) { return greedy(o); });
+                                [this](const sim::Observation& o) { return greedy(o); }, hooks,
+                                config_.model.dt);
   }
   // The table's greedy action in the state `o` falls in.
   int greedy(const sim::Observation& o) const {

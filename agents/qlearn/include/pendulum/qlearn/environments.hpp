@@ -158,4 +158,33 @@ class EpisodeTwins : public GenericEnv {
   env::EnvironmentSpec spec_;
 };
 
+// Any of the above with each step's exact state and applied voltage, which the training loop's
+// Step leaves out: for `eval --trajectory` (experiment::EvalHooks::trajectory).
+template <class Env>
+class TracedEnv {
+ public:
+  TracedEnv(Env& env, double U) : env_(env), U_(U) {}
+  struct TracedStep : Step {
+    sim::State state;
+    double applied_voltage;
+  };
+  sim::Observation reset(const sim::State& start) { return env_.reset(start); }
+  TracedStep step(int action) {
+    if constexpr (requires { env_.state(); }) {  // FastTwin: no noise, the voltage is a * U
+      const Step s = env_.step(action);
+      return {s, env_.state(), sim::action_sign(action) * U_};
+    } else {
+      const sim::Transition t = env_.environment().step(action);
+      return {{t.observation, t.reward, t.terminated, t.truncated}, t.state, t.applied_voltage};
+    }
+  }
+  void begin_evaluation() {
+    if constexpr (requires { env_.begin_evaluation(); }) env_.begin_evaluation();
+  }
+
+ private:
+  Env& env_;
+  double U_;
+};
+
 }  // namespace pendulum::qlearn
