@@ -16,6 +16,7 @@ packages=(
   libgpiod-dev libsystemd-dev systemd
   systemd-container
   libopenblas-dev
+  libdnnl-dev   # oneDNN: the opt-in bf16 kernel of agents/nn
   slurm-wlm slurmctld slurmd munge
   python3 python3-zmq python3-protobuf python3-numpy python3-matplotlib python3-yaml python3-pil parallel clang libclang-rt-14-dev
   chromium chromium-driver python3-selenium   # the dashboard's browser test (tests/python)

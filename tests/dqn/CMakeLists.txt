@@ -18,6 +18,10 @@ target_link_libraries(test_dqn_no_alloc PRIVATE Eigen3::Eigen Threads::Threads C
 if(TARGET pendulum_openblas)
   target_link_libraries(test_dqn_no_alloc PRIVATE pendulum_openblas)
 endif()
+if(TARGET pendulum_dnnl)  # the bf16 kernel (oneDNN)
+  target_sources(test_dqn_no_alloc PRIVATE ${_nn}/kernel_bf16.cpp)
+  target_link_libraries(test_dqn_no_alloc PRIVATE pendulum_dnnl)
+endif()
 catch_discover_tests(test_dqn_no_alloc)
 
 # The kernels (reference / fused Eigen / fused OpenBLAS) against each other, with OpenBLAS's core
@@ -26,10 +30,12 @@ add_executable(test_dqn_kernels test_kernels.cpp)
 target_link_libraries(test_dqn_kernels PRIVATE pendulum::dqn Catch2::Catch2WithMain)
 add_test(NAME "nn: kernels agree (OpenBLAS picks its core)" COMMAND test_dqn_kernels)
 set_tests_properties("nn: kernels agree (OpenBLAS picks its core)" PROPERTIES
-  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=unset:;OPENBLAS_L2_SIZE=unset:;PENDULUM_NN_KERNEL=unset:")
-add_test(NAME "nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" COMMAND test_dqn_kernels)
-set_tests_properties("nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512)" PROPERTIES
-  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;PENDULUM_NN_KERNEL=unset:")
+  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=unset:;OPENBLAS_L2_SIZE=unset:;ONEDNN_MAX_CPU_ISA=unset:;DNNL_MAX_CPU_ISA=unset:;PENDULUM_NN_KERNEL=unset:")
+# The second run also caps oneDNN below bf16 (as on a CPU without AVX512_BF16): the bf16 kernel
+# must then be refused with its reason, and everything else run as before.
+add_test(NAME "nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512, ONEDNN_MAX_CPU_ISA=AVX512_CORE)" COMMAND test_dqn_kernels)
+set_tests_properties("nn: kernels agree (OPENBLAS_CORETYPE=Haswell, OPENBLAS_L2_SIZE=512, ONEDNN_MAX_CPU_ISA=AVX512_CORE)" PROPERTIES
+  ENVIRONMENT_MODIFICATION "OPENBLAS_CORETYPE=set:Haswell;OPENBLAS_L2_SIZE=set:512;ONEDNN_MAX_CPU_ISA=set:AVX512_CORE;PENDULUM_NN_KERNEL=unset:")
 
 add_executable(test_dqn test_dqn.cpp)
 target_link_libraries(test_dqn PRIVATE pendulum::dqn Catch2::Catch2WithMain)

@@ -2,6 +2,7 @@
 // compiles the NN and learner sources itself with it defined) plus a count of operator new, of
 // malloc/calloc/realloc and of mmap (OpenBLAS takes its buffers with mmap), for every kernel.
 // OpenBLAS may take its buffers at its first products: one update runs before the count starts.
+// The opt-in bf16 kernel (oneDNN) is the exception, with its own weaker check (see below).
 #include <catch2/catch.hpp>
 #include <sys/mman.h>
 #include <sys/syscall.h>
@@ -74,6 +75,7 @@ TEST_CASE("nn: Learner::update and update_target do not allocate") {
   };
   std::vector<nn::Kernel> kernels = {nn::Kernel::reference, nn::Kernel::eigen};
   if (nn::blas_ok()) kernels.push_back(nn::Kernel::blas);
+  if (nn::bf16_ok()) kernels.push_back(nn::Kernel::bf16);
   for (const nn::Kernel kernel : kernels)
   for (const Case c : {Case{64, 1, false, false}, Case{1024, 2, false, false}, Case{256, 2, true, false},
                        Case{128, 1, true, true}, Case{1024, 2, false, true}}) {
@@ -105,6 +107,19 @@ TEST_CASE("nn: Learner::update and update_target do not allocate") {
     }
     Eigen::internal::set_is_malloc_allowed(true);
     g_counting = false;
+    if (kernel == nn::Kernel::bf16) {
+      // Excluded from the zero count: oneDNN 2.6 allocates inside every product it runs
+      // (dnnl_primitive_execute builds its argument map and execution context on the heap: 6
+      // operator new per product, measured), and the target cache's forward pass meets a new
+      // padded column count now and then, which creates a primitive. What is checked: a bounded
+      // number of small allocations per update, and no mapped memory without the cache.
+      WARN("bf16 (oneDNN): " << g_news.load() << " operator new, " << g_mallocs.load() << " malloc, "
+                             << g_mmaps.load() << " mmap in 5 updates");
+      CHECK(g_news.load() <= 5 * 16 * 6 * c.threads);
+      if (!c.cache) CHECK(g_mmaps.load() == 0);
+      CHECK(learner.gradient_steps() == 6);
+      continue;
+    }
     CHECK(g_news.load() == 0);
     CHECK(g_mallocs.load() == 0);
     CHECK(g_mmaps.load() == 0);

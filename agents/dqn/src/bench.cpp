@@ -148,6 +148,12 @@ std::string run_bench(const BenchOptions& o) {
   if (nn::blas_ok()) kernels.push_back(nn::Kernel::blas);
   std::vector<nn::Kernel> gemm_kernels = {nn::Kernel::eigen};
   if (nn::blas_ok()) gemm_kernels.push_back(nn::Kernel::blas);
+  // The opt-in bf16 kernel is measured beside them, but the yardstick ("the machine's best GEMM
+  // rate") stays the best fp32 GEMM: bf16 figures are reported as ratios to it.
+  const bool bf16 = nn::bf16_ok();
+  if (bf16) kernels.push_back(nn::Kernel::bf16);
+  std::vector<nn::Kernel> measured_gemm_kernels = gemm_kernels;
+  if (bf16) measured_gemm_kernels.push_back(nn::Kernel::bf16);
 
   ReplayBuffer buffer(50000, 5);
   std::mt19937_64 rng(1);
@@ -189,7 +195,7 @@ std::string run_bench(const BenchOptions& o) {
     Figure* figure;
   };
   std::vector<GemmKey> gemm_keys;
-  for (nn::Kernel k : gemm_kernels)
+  for (nn::Kernel k : measured_gemm_kernels)
     for (int threads : {1, 2})
       for (int type = 0; type < 3; ++type) {
         gemms.push_back(std::make_unique<GemmLoop>(threads, type, k));
@@ -221,7 +227,7 @@ std::string run_bench(const BenchOptions& o) {
   auto best_gemm = [&](int threads, nn::Kernel* which) {
     double best = 0.0;
     for (const auto& g : gemm_keys)
-      if (g.threads == threads && g.figure->median() > best) {
+      if (g.kernel != nn::Kernel::bf16 && g.threads == threads && g.figure->median() > best) {
         best = g.figure->median();
         if (which) *which = g.kernel;
       }
@@ -230,7 +236,7 @@ std::string run_bench(const BenchOptions& o) {
   auto best_gemm_cpu = [&](int threads) {
     double best = 0.0;
     for (const auto& g : gemm_keys)
-      if (g.threads == threads) best = std::max(best, g.figure->cpu_median());
+      if (g.kernel != nn::Kernel::bf16 && g.threads == threads) best = std::max(best, g.figure->cpu_median());
     return best;
   };
   // Harmonic mean of the three products = the rate of running each once.
@@ -248,7 +254,7 @@ std::string run_bench(const BenchOptions& o) {
   };
 
   std::string gemm_json;
-  for (nn::Kernel k : gemm_kernels) {
+  for (nn::Kernel k : measured_gemm_kernels) {
     std::string per;
     for (int threads : {1, 2}) {
       std::string prods;
@@ -298,6 +304,25 @@ std::string run_bench(const BenchOptions& o) {
                                 eff, ratio, ratio_mix, eff_cpu, ratio_cpu);
   }
 
+  // bf16: its products' rate against the best fp32 GEMM, and which library and ISA ran them.
+  std::string bf16_json = fmt::format("\"linked\": {}, \"ok\": {}", nn::bf16_linked() ? "true" : "false",
+                                      bf16 ? "true" : "false");
+  if (!bf16) bf16_json += fmt::format(", \"reason\": \"{}\"", nn::bf16_reason());
+  if (bf16) {
+    bf16_json += fmt::format(", \"library\": \"{}\", \"isa\": \"{}\", \"implementation\": \"{}\"",
+                             nn::bf16_library(), nn::bf16_isa(), nn::bf16_implementation());
+    for (int threads : {1, 2}) {
+      std::string prods;
+      for (const auto& g : gemm_keys)
+        if (g.kernel == nn::Kernel::bf16 && g.threads == threads)
+          prods += fmt::format("{}\"{}\": {:.3f}", prods.empty() ? "" : ", ", kProducts[g.type],
+                               g.figure->median() / best_gemm(threads, nullptr));
+      const double mine = mean_gemm(threads, nn::Kernel::bf16), fp32 = best_mean_gemm(threads);
+      bf16_json += fmt::format(", \"gemm_ratio_to_best_fp32_{}\": {{{}, \"all three\": {:.3f}}}", threads,
+                               prods, fp32 > 0 ? mine / fp32 : 0.0);
+    }
+  }
+
   // The kernel training uses, in the top-level fields (the figures before kernels existed).
   std::string rates, cached, threads_used, flops;
   for (const auto& u : updates) {
@@ -322,10 +347,10 @@ std::string run_bench(const BenchOptions& o) {
       "\"best_gemm_all_three\": {{\"1\": {:.1f}, \"2\": {:.1f}}}, "
       "\"gemm_shape\": \"256x256 weights, 1024 columns over the threads, float32\", "
       "\"gemm\": {{{}}}, \"kernels\": {{{}}}, "
-      "\"openblas\": {{\"linked\": {}, \"ok\": {}, \"core\": \"{}\", \"config\": \"{}\", "
+      "\"bf16\": {{{}}}, \"openblas\": {{\"linked\": {}, \"ok\": {}, \"core\": \"{}\", \"config\": \"{}\", "
       "\"OPENBLAS_CORETYPE\": \"{}\", \"OPENBLAS_L2_SIZE\": \"{}\"}}, \"usable_cpus\": {}}}",
       flops, greedy.median(), best1, best2, to_string(best1_k), to_string(best2_k), best_mean_gemm(1),
-      best_mean_gemm(2), gemm_json, kernels_json, nn::blas_linked() ? "true" : "false",
+      best_mean_gemm(2), gemm_json, kernels_json, bf16_json, nn::blas_linked() ? "true" : "false",
       nn::blas_ok() ? "true" : "false", nn::blas_core(), nn::blas_config(), env_or("OPENBLAS_CORETYPE", "(unset)"),
       env_or("OPENBLAS_L2_SIZE", "(unset)"), nn::usable_cpus());
   nn::set_kernel(training_kernel);

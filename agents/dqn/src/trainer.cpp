@@ -13,6 +13,7 @@
 #include "pendulum/dqn/evaluation.hpp"
 #include "pendulum/experiment/run_folder.hpp"
 #include "pendulum/experiment/run_log.hpp"
+#include "pendulum/nn/kernel.hpp"
 
 namespace pendulum::dqn {
 namespace fs = std::filesystem;
@@ -74,8 +75,9 @@ TrainResult train(const TrainOptions& opt) {
   log.start(wall(), {"pendulum-dqn train", opt.run_dir,
                      opt.resume ? fmt::format("step {}", k.total_steps) : std::string(), rc.seed,
                      fmt::format("{} steps", c.total_timesteps), envs.evaluation().description(),
-                     fmt::format("batch {}, {} thread(s), target cache {}", c.batch_size,
-                                 state.learner.config().threads, state.learner.caches_target() ? "on" : "off")});
+                     fmt::format("batch {}, {} thread(s), target cache {}, NN kernel {}", c.batch_size,
+                                 state.learner.config().threads, state.learner.caches_target() ? "on" : "off",
+                                 nn::to_string(nn::current_kernel()))});
   if (rc.env.randomize.enabled())
     log.line(wall(), "training plants drawn per episode: " + rc.env.randomize.describe() +
                          " (evaluations on the configured plant)");

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pendulum/nn/shard_pool.hpp"
+#include "bf16.hpp"
 
 #ifdef PENDULUM_NN_OPENBLAS
 #include <cblas.h>
@@ -132,6 +133,7 @@ std::string_view to_string(Kernel k) {
     case Kernel::reference: return "reference";
     case Kernel::eigen: return "eigen";
     case Kernel::blas: return "blas";
+    case Kernel::bf16: return "bf16";
   }
   return "?";
 }
@@ -155,6 +157,28 @@ bool blas_core_is_avx512() {
   return false;
 }
 
+#ifdef PENDULUM_NN_DNNL
+bool bf16_linked() { return true; }
+bool bf16_ok() { return detail::bf16_status().ok; }
+std::string bf16_reason() { return detail::bf16_status().reason; }
+std::string bf16_isa() { return detail::bf16_status().isa; }
+std::string bf16_implementation() { return detail::bf16_status().implementation; }
+std::string bf16_library() {
+  const auto& s = detail::bf16_status();
+  return "oneDNN " + s.version + " (" + s.cpu_runtime + ")";
+}
+#else
+bool bf16_linked() { return false; }
+bool bf16_ok() { return false; }
+std::string bf16_reason() {
+  return "this build does not link oneDNN (Debian libdnnl-dev; CMake option PENDULUM_NN_DNNL)";
+}
+std::string bf16_isa() { return ""; }
+std::string bf16_implementation() { return ""; }
+std::string bf16_library() { return ""; }
+#endif
+
+// Never bf16: it changes the arithmetic, so it is opt-in only.
 Kernel auto_kernel() {
   return blas_ok() && blas_core_is_avx512() ? Kernel::blas : Kernel::eigen;
 }
@@ -171,8 +195,12 @@ Kernel parse_kernel(std::string_view name) {
                                   ") gives products that disagree with Eigen's; not used");
     return Kernel::blas;
   }
+  if (name == "bf16") {
+    if (!bf16_ok()) throw std::invalid_argument("kernel 'bf16' refused: " + bf16_reason());
+    return Kernel::bf16;
+  }
   throw std::invalid_argument("unknown kernel '" + std::string(name) +
-                              "' (expected auto, reference, eigen or blas)");
+                              "' (expected auto, reference, eigen, blas or bf16)");
 }
 
 Kernel current_kernel() {
@@ -195,6 +223,7 @@ Kernel current_kernel() {
 
 void set_kernel(Kernel k) {
   if (k == Kernel::blas) (void)parse_kernel("blas");  // throws if unusable
+  if (k == Kernel::bf16) (void)parse_kernel("bf16");
   chosen.store(int(k));
 }
 
@@ -202,6 +231,11 @@ void gemm(Kernel kernel, bool ta, bool tb, int m, int n, int k, const float* a, 
           const float* b, int ldb, float beta, float* c, int ldc) {
 #ifdef PENDULUM_NN_OPENBLAS
   if (kernel == Kernel::blas) return blas_gemm(ta, tb, m, n, k, a, lda, b, ldb, beta, c, ldc);
+#endif
+#ifdef PENDULUM_NN_DNNL
+  if (kernel == Kernel::bf16) return detail::bf16_gemm(ta, tb, m, n, k, a, lda, b, ldb, beta, c, ldc);
+#else
+  if (kernel == Kernel::bf16) throw std::logic_error("kernel 'bf16': " + bf16_reason());
 #endif
   (void)kernel;
   eigen_gemm(ta, tb, m, n, k, a, lda, b, ldb, beta, c, ldc);
