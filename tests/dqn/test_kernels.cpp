@@ -1,8 +1,10 @@
 // The three kernels of agents/nn (reference, eigen = fused passes + Eigen's GEMM, blas = fused
 // passes + OpenBLAS) compute the same products, passes and training: OpenBLAS's products against
 // Eigen's, every layer shape class of the fused passes against the reference, and a short run of
-// DQN updates. Registered twice in CMake: with OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE unset and set
-// (the development machines force OpenBLAS's Haswell core), since nothing may depend on them.
+// DQN updates. The opt-in bf16 kernel (oneDNN) within bf16 rounding of them, and bit-for-bit
+// repeatable. Registered twice in CMake: with OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE unset and set
+// (the development machines force OpenBLAS's Haswell core), since nothing may depend on them; the
+// second run also caps oneDNN below bf16 (ONEDNN_MAX_CPU_ISA=AVX512_CORE), where bf16 is refused.
 #include <catch2/catch.hpp>
 
 #include <cmath>
