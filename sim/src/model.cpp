@@ -117,9 +117,11 @@ constexpr double c21 = -10.31323885133993, c31 = -21.04823117650003, c32 = -7.23
                  c87 = -5.810979938412932;
 }  // namespace rodas5
 // The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
-constexpr double kFirstFraction = 0.1;  // first sub-step, as a fraction of dt (inside the band)
-constexpr double kFirstFractionOutside = 0.5;  // ... outside it, for the 8th-order method
-constexpr double kFirstFractionFifth = 0.2;    // ... inside it, where Rodas5 holds the cart
+// First sub-step, as a fraction of dt: in the band (switched-rodas4, switched-dopri5), outside
+// it (the 8th-order method), in the band (switched).
+constexpr double kFirstFraction = 0.1;
+constexpr double kFirstFractionOutside = 0.5;
+constexpr double kFirstFractionFifth = 0.2;
 constexpr double kBandEdge = 19.5;       // |sharpness * xdot| beyond which dry_tanh is exactly +-1
 constexpr double kBandLanding = 12.0;    // an explicit sub-step stopped at the edge ends here
 constexpr double kBandEntrySteps = 2.0;  // first implicit sub-step: this many tanh widths
@@ -441,8 +443,8 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   Vec f0 = band ? rhs(y, J) : rhs(y);
   bool jac_valid = band;
   int evaluations = 1, accepted = 0, rejected = 0;
-  // eighth: Dormand-Prince 8(5,3) outside the band (the default); otherwise the former 5(4) with
-  // its rules, kept for before/after comparisons.
+  // eighth: Dormand-Prince 8(5,3) outside the band (switched, switched-rodas4); otherwise the
+  // former 5(4) with its rules, kept for before/after comparisons.
   const bool eighth = tol_.method == Integrator::switched || tol_.method == Integrator::switched_rodas4;
   // fifth: Rodas5 where the friction holds the cart and Verner 6(5) through transits (the default);
   // otherwise RODAS4 and dop853.
@@ -450,7 +452,7 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
   double h = T * (eighth && !band ? kFirstFractionOutside : fifth ? kFirstFractionFifth : kFirstFraction);
   double t = 0.0;
   // Starting inside the band counts as entering it (a drive that breaks the cart away crosses the
-  // tanh in a few widths: a first sub-step of dt/10 would be rejected three times).
+  // tanh in a few widths: a long first sub-step would be rejected several times).
   bool rejected_last = false, band_previous = eighth ? false : band;
   double h_previous = 0.0, err_previous = 1.0;  // the last accepted sub-step inside the band
   constexpr int kMaxSubsteps = 100000;
@@ -493,6 +495,9 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
       const double nearest = outward ? std::fabs(u0) : std::max(0.0, std::fabs(u0) - kReachSlack * reach);
       const double sech = 1.0 / std::cosh(nearest);
       const double stiffness = p_.dry_sharpness * p_.f_c * (1.0 + std::fabs(force_noise)) * sech * sech + p_.inv_tau;
+      // A transit sub-step beyond Verner's stability interval but within dop853's takes dop853,
+      // not the implicit branch (which has neither the reach rule nor the event).
+      if (transit && h_explicit * stiffness > kExplicitStability6) transit = false;
       if (h_explicit * stiffness <= (transit ? kExplicitStability6 : kExplicitStability)) {
         explicit_band = true;
         h = h_explicit;

@@ -116,6 +116,22 @@ TEST_CASE("sim: stick-slip stress set: every component of every case within 1e-7
   }
 }
 
+// The previous default (RODAS4 for the held cart, dop853 through transits) passes it as well, and
+// the default's Rodas5 and Verner 6(5) really run: they cost fewer right-hand sides per case
+// (measured 141.5 against 162.1), which a default quietly falling back to the old path would not.
+TEST_CASE("sim: stick-slip stress set: the previous default passes it too and costs more evaluations") {
+  const std::vector<Case> cases = load_stress_set();
+  double rhs_default = 0.0, rhs_previous = 0.0;
+  replay(cases, sim::IntegratorTolerance{}, &rhs_default);
+  const auto worst = replay(cases, sim::switched_rodas4_tolerance(), &rhs_previous);
+  for (int g = 0; g < 3; ++g) {
+    INFO("switched-rodas4, group " << g << ": worst " << describe(cases, worst[size_t(g)]));
+    CHECK(worst[size_t(g)].error <= 1e-7);
+  }
+  INFO(rhs_default << " against " << rhs_previous << " rhs evaluations per case");
+  CHECK(rhs_default < 0.95 * rhs_previous);
+}
+
 // The set must be hard: the former explicit integrator, which passes every reference file, fails
 // it. If a regenerated set stopped hitting the stick-slip switch, this would say so.
 TEST_CASE("sim: stick-slip stress set: the former Dormand-Prince integrator does not pass it") {

@@ -66,11 +66,13 @@ StateRate rate(const Parameters& p, const State& s, double force);
 
 // The integrator of the full model (sim/README.md says why the default is what it is).
 enum class Integrator {
-  switched,          // Dormand-Prince 8(5,3) wherever it is stable (outside the dry friction's tanh
-                     // band and through it, each sub-step within reach of the tanh's curvature),
-                     // Rodas5 (linearly implicit, order 5(4), exact Jacobian, L-stable) where the
-                     // friction holds the cart; the band edge located as an event
-  switched_rodas4,   // the previous default: the same with RODAS4 (order 4(3)) where the cart is held
+  switched,          // Dormand-Prince 8(5,3) outside the dry friction's tanh band and where the cart
+                     // may come to rest in it, Verner 6(5) through transits (reversals, breakaways),
+                     // each explicit sub-step within reach of the tanh's curvature; Rodas5 (linearly
+                     // implicit, order 5(4), exact Jacobian, L-stable) where the friction holds the
+                     // cart; the band edge located as an event
+  switched_rodas4,   // the previous default: dop853 in the band wherever stable (transits too),
+                     // RODAS4 (order 4(3)) where the cart is held
   switched_dopri5,   // an earlier default: Dormand-Prince 5(4) outside the band, RODAS4 all through it
   dormand_prince,    // explicit Dormand-Prince 5(4) everywhere: the first integrator
 };
