@@ -65,8 +65,8 @@ struct BlasState {
 
 // The products the DQN update runs (W X, dW = D Xᵀ, Wᵀ D; beta 0 and 1), at a ragged and a full
 // batch, against Eigen's.
-bool blas_agrees_with_eigen() {
 #ifdef PENDULUM_NN_OPENBLAS
+bool blas_agrees_with_eigen() {
   std::uint32_t s = 12345;
   auto next = [&] {
     s = s * 1664525u + 1013904223u;
@@ -101,10 +101,8 @@ bool blas_agrees_with_eigen() {
     }
   }
   return true;
-#else
-  return false;
-#endif
 }
+#endif
 
 const BlasState& blas_state() {
   static const BlasState state = [] {
