@@ -97,7 +97,11 @@ def run_case(args, case, factors, workdir):
         config = "lli-sim-rt.yaml" if args.real_time else "lli-sim.yaml"
     proc, control = start_daemon(args.lli, workdir, sets, config)
     try:
-        subprocess.run(run + ["--endpoint", control], check=True, stderr=subprocess.DEVNULL)
+        # Its progress lines would break the table; shown when it fails, which is when they matter.
+        experiments = subprocess.run(run + ["--endpoint", control], stderr=subprocess.PIPE, text=True)
+        if experiments.returncode != 0:
+            sys.stderr.write(experiments.stderr)
+            raise RuntimeError(f"pendulum-sysid run exited with {experiments.returncode} (its output above)")
     finally:
         code = stop_daemon(proc)
         if code != 0:
