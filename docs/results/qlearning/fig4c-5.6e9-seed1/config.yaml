@@ -26,6 +26,6 @@ qlearning:
   epsilon_decay_fraction: 0.1
   bootstrap_terminal: true
   memory_limit_mb: 4096
-  checkpoint_every_steps: 50000000
+  checkpoint_every_steps: 20000000
   log_every_episodes: 100
   save_best: false
