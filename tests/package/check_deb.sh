@@ -100,8 +100,11 @@ in_root id -nG pendulum | tee -a /dev/stderr | grep -qw gpio || fail "pendulum i
 # The programs run with only the package's declared dependencies installed.
 in_root /usr/bin/pendulum-lli --help | head -n 1 | grep '^pendulum-lli: ' || fail "pendulum-lli does not run in the $arch root"
 # The daemon itself, on its twin (the package's sim configuration), until it reports its endpoints.
-in_root /usr/bin/pendulum-lli --config /usr/share/pendulum/config/lli-sim.yaml \
-  --control ipc:///tmp/lli-control --telemetry ipc:///tmp/lli-telemetry --ready-file /tmp/lli-ready &
+# exec: $! is then the daemon itself (chroot and env exec it), so that the kill below reaches it; a
+# daemon left running would hold the test's output open and ctest would wait for it.
+(exec chroot "$root" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin /usr/bin/pendulum-lli \
+  --config /usr/share/pendulum/config/lli-sim.yaml \
+  --control ipc:///tmp/lli-control --telemetry ipc:///tmp/lli-telemetry --ready-file /tmp/lli-ready) &
 daemon=$!
 for _ in $(seq 600); do [ -s "$root/tmp/lli-ready" ] && break; sleep 0.1; done
 kill "$daemon" 2>/dev/null || true; wait "$daemon" 2>/dev/null || true
