@@ -13,6 +13,7 @@
 
 #include "pendulum/nn/shard_pool.hpp"
 #include "bf16.hpp"
+#include "update_products.hpp"
 
 #ifdef PENDULUM_NN_OPENBLAS
 #include <cblas.h>
@@ -63,44 +64,18 @@ struct BlasState {
   std::string core, config;
 };
 
-// The products the DQN update runs (W X, dW = D Xᵀ, Wᵀ D; beta 0 and 1), at a ragged and a full
-// batch, against Eigen's.
+// The update's products (update_products.hpp) against Eigen's.
 #ifdef PENDULUM_NN_OPENBLAS
 bool blas_agrees_with_eigen() {
-  std::uint32_t s = 12345;
-  auto next = [&] {
-    s = s * 1664525u + 1013904223u;
-    return float(int(s >> 9) - (1 << 22)) / float(1 << 22);  // in [-1, 1)
-  };
-  const int h = 256;
-  for (int n : {37, 512}) {
-    std::vector<float> w(std::size_t(h) * h), x(std::size_t(h) * n), d(x.size());
-    for (auto& v : w) v = next();
-    for (auto& v : x) v = next();
-    for (auto& v : d) v = next();
-    struct Case {
-      bool ta, tb;
-      int m, n, k;
-      const float *a, *b;
-      int lda, ldb;
-    };
-    const Case cases[] = {
-        {false, false, h, n, h, w.data(), x.data(), h, h},  // W X
-        {false, true, h, h, n, d.data(), x.data(), h, h},   // D Xᵀ
-        {true, false, h, n, h, w.data(), d.data(), h, h},   // Wᵀ D
-    };
-    for (const Case& c : cases) {
-      for (float beta : {0.0f, 1.0f}) {
-        std::vector<float> r1(std::size_t(c.m) * c.n, 0.5f), r2(r1);
-        eigen_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, beta, r1.data(), c.m);
-        blas_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, beta, r2.data(), c.m);
-        // Sums of up to 512 products of numbers in [-1, 1]: rounding differences are ~1e-5.
-        for (std::size_t i = 0; i < r1.size(); ++i)
-          if (!(std::abs(r1[i] - r2[i]) < 1e-3f)) return false;
-      }
-    }
-  }
-  return true;
+  return detail::for_each_update_product([](const detail::UpdateProduct& c) {
+    std::vector<float> r1(std::size_t(c.m) * c.n, 0.5f), r2(r1);
+    eigen_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, c.beta, r1.data(), c.m);
+    blas_gemm(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, c.beta, r2.data(), c.m);
+    // Sums of up to 512 products of numbers in [-1, 1]: rounding differences are ~1e-5.
+    for (std::size_t i = 0; i < r1.size(); ++i)
+      if (!(std::abs(r1[i] - r2[i]) < 1e-3f)) return false;
+    return true;
+  });
 }
 #endif
 

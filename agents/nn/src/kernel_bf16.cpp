@@ -12,6 +12,7 @@
 // (OpenMP's nthreads is per thread; oneDNN reads it when it creates and runs a primitive), and
 // oneDNN runs each product inline on the calling thread: deterministic, no second pool.
 #include "bf16.hpp"
+#include "update_products.hpp"
 
 #include <dnnl.hpp>
 
@@ -190,62 +191,42 @@ std::string isa_name(dnnl::cpu_isa isa) {
   }
 }
 
-// The products the update runs (W X, D Xᵀ, Wᵀ D; beta 0 and 1) at a ragged and a full shard,
+// The update's products (update_products.hpp) at a ragged and a full shard,
 // against a double-precision product of the same bf16-rounded inputs: that differs from oneDNN's
 // only by fp32 accumulation (~1e-6 relative), so a wrong transpose or stride fails it by far.
 std::string products_disagree(std::string* impl) {
-  std::uint32_t s = 12345;
-  auto next = [&] {
-    s = s * 1664525u + 1013904223u;
-    return float(int(s >> 9) - (1 << 22)) / float(1 << 22);
-  };
   auto rounded = [](float f) {
     const std::uint32_t u = std::uint32_t(to_bf16(f)) << 16;
     float r;
     std::memcpy(&r, &u, 4);
     return r;
   };
-  const int h = 256;
-  for (int n : {37, 512}) {
-    std::vector<float> w(std::size_t(h) * h), x(std::size_t(h) * n), d(x.size());
-    for (auto& v : w) v = next();
-    for (auto& v : x) v = next();
-    for (auto& v : d) v = next();
-    struct Case {
-      bool ta, tb;
-      int m, n, k;
-      const float *a, *b;
-    };
-    const Case cases[] = {{false, false, h, n, h, w.data(), x.data()},
-                          {false, true, h, h, n, d.data(), x.data()},
-                          {true, false, h, n, h, w.data(), d.data()}};
-    for (const Case& c : cases)
-      for (float beta : {0.0f, 1.0f}) {
-        const int lda = c.ta ? c.k : c.m, ldb = c.tb ? c.n : c.k;
-        std::vector<float> out(std::size_t(c.m) * c.n, 0.5f);
-        std::string used;
-        run(c.ta, c.tb, c.m, c.n, c.k, c.a, lda, c.b, ldb, beta, out.data(), c.m, &used);
-        if (n == 512 && beta == 0.0f)
-          *impl += std::string(impl->empty() ? "" : ", ") + (c.ta ? "W^T*D " : c.tb ? "dW=D*X^T " : "W*X ") + used;
-        double worst = 0.0, scale = 0.0;
-        for (int j = 0; j < c.n; ++j)
-          for (int i = 0; i < c.m; ++i) {
-            double ref = beta * 0.5;
-            for (int p = 0; p < c.k; ++p) {
-              const float av = c.ta ? c.a[i * std::size_t(lda) + p] : c.a[p * std::size_t(lda) + i];
-              const float bv = c.tb ? c.b[p * std::size_t(ldb) + j] : c.b[j * std::size_t(ldb) + p];
-              ref += double(rounded(av)) * double(rounded(bv));
-            }
-            worst = std::max(worst, std::abs(ref - double(out[std::size_t(j) * c.m + i])));
-            scale = std::max(scale, std::abs(ref));
-          }
-        if (!(worst / (1.0 + scale) < 1e-5))
-          return "oneDNN's bf16 product " + std::to_string(c.m) + "x" + std::to_string(c.n) + "x" +
-                 std::to_string(c.k) + (c.ta ? " A^T" : "") + (c.tb ? " B^T" : "") +
-                 " disagrees with the reference (relative gap " + std::to_string(worst / (1.0 + scale)) + ")";
+  std::string problem;
+  detail::for_each_update_product([&](const detail::UpdateProduct& c) {
+    std::vector<float> out(std::size_t(c.m) * c.n, 0.5f);
+    std::string used;
+    run(c.ta, c.tb, c.m, c.n, c.k, c.a, c.lda, c.b, c.ldb, c.beta, out.data(), c.m, &used);
+    if (c.batch == 512 && c.beta == 0.0f)
+      *impl += std::string(impl->empty() ? "" : ", ") + (c.ta ? "W^T*D " : c.tb ? "dW=D*X^T " : "W*X ") + used;
+    double worst = 0.0, scale = 0.0;
+    for (int j = 0; j < c.n; ++j)
+      for (int i = 0; i < c.m; ++i) {
+        double ref = c.beta * 0.5;
+        for (int p = 0; p < c.k; ++p) {
+          const float av = c.ta ? c.a[i * std::size_t(c.lda) + p] : c.a[p * std::size_t(c.lda) + i];
+          const float bv = c.tb ? c.b[p * std::size_t(c.ldb) + j] : c.b[j * std::size_t(c.ldb) + p];
+          ref += double(rounded(av)) * double(rounded(bv));
+        }
+        worst = std::max(worst, std::abs(ref - double(out[std::size_t(j) * c.m + i])));
+        scale = std::max(scale, std::abs(ref));
       }
-  }
-  return "";
+    if (worst / (1.0 + scale) < 1e-5) return true;
+    problem = "oneDNN's bf16 product " + std::to_string(c.m) + "x" + std::to_string(c.n) + "x" +
+              std::to_string(c.k) + (c.ta ? " A^T" : "") + (c.tb ? " B^T" : "") +
+              " disagrees with the reference (relative gap " + std::to_string(worst / (1.0 + scale)) + ")";
+    return false;
+  });
+  return problem;
 }
 
 }  // namespace
