@@ -80,42 +80,99 @@ class StageSolver {
   double inv_g_, vt_, ot_, i00_, i01_, i10_, i11_;
 };
 
+// A stiffly accurate Rosenbrock method in rodas.f's form: stage i (i = 2 .. kPoints) is evaluated
+// at y + sum_j a[i][j] k_j, each later stage at the previous stage's point plus the previous
+// correction; the stages' right-hand sides are r_i = f(point_i) + (1/h) sum_j c[i][j] k_j; the
+// last correction is the error estimate and the step's end is the last point plus it.
+template <int Stages, int Points>
+struct RosenbrockTableau {
+  static constexpr int kStages = Stages, kPoints = Points;
+  double gamma;
+  double a[Points][Points];   // a[i][j]: stage i + 1's point (rows 1 .. Points - 1)
+  double c[Stages][Stages];   // c[i][j]: stage i + 1's right-hand side (rows 1 .. Stages - 1)
+};
 // RODAS4 (Hairer & Wanner, Solving ODEs II, and their rodas.f, METH = 1): six stages, order 4,
 // embedded order 3, L-stable and stiffly accurate. Autonomous form (the voltage is held).
-namespace rodas {
-constexpr double gamma = 0.25;
-constexpr double a21 = 1.544, a31 = 0.9466785280815826, a32 = 0.2557011698983284,
-                 a41 = 3.314825187068521, a42 = 2.896124015972201, a43 = 0.9986419139977817,
-                 a51 = 1.221224509226641, a52 = 6.019134481288629, a53 = 12.53708332932087,
-                 a54 = -0.6878860361058950;
-constexpr double c21 = -5.6688, c31 = -2.430093356833875, c32 = -0.2063599157091915,
-                 c41 = -0.1073529058151375, c42 = -9.594562251023355, c43 = -20.47028614809616,
-                 c51 = 7.496443313967647, c52 = -10.24680431464352, c53 = -33.99990352819905,
-                 c54 = 11.70890893206160, c61 = 8.083246795921522, c62 = -7.981132988064893,
-                 c63 = -31.52159432874371, c64 = 16.31930543123136, c65 = -6.058818238834054;
-}  // namespace rodas
+constexpr RosenbrockTableau<6, 5> kRodas4{
+    0.25,
+    {{},
+     {1.544},
+     {0.9466785280815826, 0.2557011698983284},
+     {3.314825187068521, 2.896124015972201, 0.9986419139977817},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950}},
+    {{},
+     {-5.6688},
+     {-2.430093356833875, -0.2063599157091915},
+     {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
+     {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
+     {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}}};
 // Rodas5 (G. Di Marzo, "Rodas5(4) - Methodes de Rosenbrock d'ordre 5(4) adaptees aux problemes
 // differentiels-algebriques", master's thesis, Univ. Geneva 1993): eight stages, order 5, embedded
 // order 4, L-stable and stiffly accurate, in RODAS4's form: stages 7 and 8 add their corrections
 // to the sixth stage's state, the 8th correction is the error estimate.
-namespace rodas5 {
-constexpr double gamma = 0.19;
-constexpr double a21 = 2.0, a31 = 3.040894194418781, a32 = 1.041747909077569, a41 = 2.576417536461461,
-                 a42 = 1.622083060776640, a43 = -0.9089668560264532, a51 = 2.760842080225597,
-                 a52 = 1.446624659844071, a53 = -0.3036980084553738, a54 = 0.2877498600325443,
-                 a61 = -14.09640773051259, a62 = 6.925207756232704, a63 = -41.47510893210728,
-                 a64 = 2.343771018586405, a65 = 24.13215229196062;
-constexpr double c21 = -10.31323885133993, c31 = -21.04823117650003, c32 = -7.234992135176716,
-                 c41 = 32.22751541853323, c42 = -4.943732386540191, c43 = 19.44922031041879,
-                 c51 = -20.69865579590063, c52 = -8.816374604402768, c53 = 1.260436877740897,
-                 c54 = -0.7495647613787146, c61 = -46.22004352711257, c62 = -17.49534862857472,
-                 c63 = -289.6389582892057, c64 = 93.60855400400906, c65 = 318.3822534212147,
-                 c71 = 34.20013733472935, c72 = -14.15535402717690, c73 = 57.82335640988400,
-                 c74 = 25.83362985412365, c75 = 1.408950972071624, c76 = -6.551835421242162,
-                 c81 = 42.57076742291101, c82 = -13.80770672017997, c83 = 93.98938432427124,
-                 c84 = 18.77919633714503, c85 = -31.58359187223370, c86 = -6.685968952921985,
-                 c87 = -5.810979938412932;
-}  // namespace rodas5
+constexpr RosenbrockTableau<8, 6> kRodas5{
+    0.19,
+    {{},
+     {2.0},
+     {3.040894194418781, 1.041747909077569},
+     {2.576417536461461, 1.622083060776640, -0.9089668560264532},
+     {2.760842080225597, 1.446624659844071, -0.3036980084553738, 0.2877498600325443},
+     {-14.09640773051259, 6.925207756232704, -41.47510893210728, 2.343771018586405, 24.13215229196062}},
+    {{},
+     {-10.31323885133993},
+     {-21.04823117650003, -7.234992135176716},
+     {32.22751541853323, -4.943732386540191, 19.44922031041879},
+     {-20.69865579590063, -8.816374604402768, 1.260436877740897, -0.7495647613787146},
+     {-46.22004352711257, -17.49534862857472, -289.6389582892057, 93.60855400400906, 318.3822534212147},
+     {34.20013733472935, -14.15535402717690, 57.82335640988400, 25.83362985412365, 1.408950972071624,
+      -6.551835421242162},
+     {42.57076742291101, -13.80770672017997, 93.98938432427124, 18.77919633714503, -31.58359187223370,
+      -6.685968952921985, -5.810979938412932}}};
+
+// One sub-step of such a method with the exact Jacobian J (f0 = f(y)); returns the error estimate
+// as a fraction of the tolerance. The sums run left to right, as in rodas.f. Inlined and unrolled
+// into straight-line code, so that the compiler contracts the same multiply-adds as in the
+// hand-unrolled stages this replaced: the results are those bits (checked on the stress set and
+// 40-step rollouts from 2 000 of its states, both Rosenbrock methods).
+template <class Tableau>
+[[gnu::always_inline]] inline double rosenbrock_substep(const HeldRhs& f, const HeldRhs::Jacobian& J,
+                                                        const Vec& y, const Vec& f0, double h,
+                                                        const IntegratorTolerance& tol, const Tableau& m,
+                                                        Vec& yn) {
+  constexpr int S = Tableau::kStages, P = Tableau::kPoints;
+  const StageSolver solve(J, 1.0 / (h * m.gamma));
+  const double ih = 1.0 / h;
+  Vec k[S], u, r;
+  k[0] = solve(f0);
+#pragma GCC unroll 8
+  for (int s = 1; s < S; ++s) {
+    for (int i = 0; i < 4; ++i) {
+      if (s < P) {
+        double point = y[i];
+#pragma GCC unroll 8
+        for (int j = 0; j < s; ++j) point += m.a[s][j] * k[j][i];
+        u[i] = point;
+      } else {
+        u[i] += k[s - 1][i];
+      }
+    }
+    const Vec fs = f(u);
+    for (int i = 0; i < 4; ++i) {
+      double sum = m.c[s][0] * k[0][i];
+#pragma GCC unroll 8
+      for (int j = 1; j < s; ++j) sum += m.c[s][j] * k[j][i];
+      r[i] = fs[i] + ih * sum;
+    }
+    k[s] = solve(r);
+  }
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {  // the last stage's correction is the error estimate
+    yn[i] = u[i] + k[S - 1][i];
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, std::fabs(k[S - 1][i]) / scale);
+  }
+  return err;
+}
 // The switched integrator's constants (tuned on the mixed-action benchmark and the stress set).
 // First sub-step, as a fraction of dt: in the band (switched-rodas4, switched-dopri5), outside
 // it (the 8th-order method), in the band (switched).
@@ -512,88 +569,15 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
     Vec yn, fn;
     double err = 0.0, exponent;
     bool crossed = false;
-    if (band && !explicit_band && fifth) {
-      using namespace rodas5;
-      exponent = 0.2;
-      const StageSolver solve(J, 1.0 / (h * gamma));
-      const double ih = 1.0 / h;
-      Vec u, r, f;
-      const Vec k1 = solve(f0);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a21 * k1[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c21 * k1[i]);
-      const Vec k2 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a31 * k1[i] + a32 * k2[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c31 * k1[i] + c32 * k2[i]);
-      const Vec k3 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a41 * k1[i] + a42 * k2[i] + a43 * k3[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c41 * k1[i] + c42 * k2[i] + c43 * k3[i]);
-      const Vec k4 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c51 * k1[i] + c52 * k2[i] + c53 * k3[i] + c54 * k4[i]);
-      const Vec k5 = solve(r);
-      for (int i = 0; i < 4; ++i)
-        u[i] = y[i] + a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c61 * k1[i] + c62 * k2[i] + c63 * k3[i] + c64 * k4[i] + c65 * k5[i]);
-      const Vec k6 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] += k6[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c71 * k1[i] + c72 * k2[i] + c73 * k3[i] + c74 * k4[i] + c75 * k5[i] +
-                            c76 * k6[i]);
-      const Vec k7 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] += k7[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c81 * k1[i] + c82 * k2[i] + c83 * k3[i] + c84 * k4[i] + c85 * k5[i] +
-                            c86 * k6[i] + c87 * k7[i]);
-      const Vec k8 = solve(r);  // the last stage's correction is the error estimate
-      evaluations += 7;
-      for (int i = 0; i < 4; ++i) {
-        yn[i] = u[i] + k8[i];
-        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
-        err = std::max(err, std::fabs(k8[i]) / scale);
-      }
-    } else if (band && !explicit_band) {
-      using namespace rodas;
-      exponent = 0.25;
-      const StageSolver solve(J, 1.0 / (h * gamma));
-      const double ih = 1.0 / h;
-      Vec u, r, f;
-      const Vec k1 = solve(f0);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a21 * k1[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c21 * k1[i]);
-      const Vec k2 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a31 * k1[i] + a32 * k2[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c31 * k1[i] + c32 * k2[i]);
-      const Vec k3 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a41 * k1[i] + a42 * k2[i] + a43 * k3[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i) r[i] = f[i] + ih * (c41 * k1[i] + c42 * k2[i] + c43 * k3[i]);
-      const Vec k4 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] = y[i] + a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c51 * k1[i] + c52 * k2[i] + c53 * k3[i] + c54 * k4[i]);
-      const Vec k5 = solve(r);
-      for (int i = 0; i < 4; ++i) u[i] += k5[i];
-      f = rhs(u);
-      for (int i = 0; i < 4; ++i)
-        r[i] = f[i] + ih * (c61 * k1[i] + c62 * k2[i] + c63 * k3[i] + c64 * k4[i] + c65 * k5[i]);
-      const Vec k6 = solve(r);  // the last stage's correction is the error estimate
-      evaluations += 5;
-      for (int i = 0; i < 4; ++i) {
-        yn[i] = u[i] + k6[i];
-        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
-        err = std::max(err, std::fabs(k6[i]) / scale);
+    if (band && !explicit_band) {
+      if (fifth) {
+        exponent = 0.2;
+        err = rosenbrock_substep(rhs, J, y, f0, h, tol_, kRodas5, yn);
+        evaluations += kRodas5.kStages - 1;
+      } else {
+        exponent = 0.25;
+        err = rosenbrock_substep(rhs, J, y, f0, h, tol_, kRodas4, yn);
+        evaluations += kRodas4.kStages - 1;
       }
     } else if (eighth) {
       exponent = 0.125;
