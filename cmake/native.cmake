@@ -37,3 +37,13 @@ function(pendulum_native_for_this_machine)
     endif()
   endforeach()
 endfunction()
+
+# GCC 12's own AVX-512 intrinsic headers trip -Wmaybe-uninitialized (and -Wuninitialized) inside
+# Eigen's kernels once they are inlined under -march=native (GCC bug 105593, fixed in GCC 13): the
+# warnings are about the compiler's headers, not our code. For the targets that use Eigen's dense
+# kernels; SCOPE is PRIVATE, or PUBLIC for a library whose headers inline them into its users.
+function(pendulum_no_gcc12_intrinsic_warnings target scope)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} ${scope} -Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
+endfunction()

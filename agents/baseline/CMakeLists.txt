@@ -9,8 +9,5 @@ add_executable(pendulum-baseline src/main.cpp)
 target_link_libraries(pendulum-baseline PRIVATE pendulum::baseline CLI11::CLI11)
 install(TARGETS pendulum-baseline RUNTIME DESTINATION bin)
 
-# GCC 12 reports false "may be used uninitialized" inside its own AVX-512 intrinsics when Eigen's
-# eigenvalue and matrix-exponential code is built with -march=native; the code is not ours.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(src/controller.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
-endif()
+# Eigen's eigenvalue and matrix-exponential code (cmake/native.cmake).
+pendulum_no_gcc12_intrinsic_warnings(pendulum_baseline PRIVATE)

@@ -9,11 +9,7 @@ target_link_libraries(pendulum_nn PUBLIC Eigen3::Eigen Threads::Threads)
 # translation unit instantiates Eigen's kernels with the same value.
 target_compile_definitions(pendulum_nn PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 target_compile_features(pendulum_nn PUBLIC cxx_std_20)
-# GCC 12's own AVX-512 intrinsic headers trip -Wmaybe-uninitialized inside Eigen's kernels (GCC
-# bug 105593, fixed in GCC 13); the warning is about the compiler's headers, not our code.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(pendulum_nn PUBLIC -Wno-maybe-uninitialized)
-endif()
+pendulum_no_gcc12_intrinsic_warnings(pendulum_nn PUBLIC)  # cmake/native.cmake
 
 # OpenBLAS (Debian libopenblas-dev: its pthread variant). Used single-threaded from each of the
 # update's shard threads (kernel.cpp sets one OpenBLAS thread), so the process never runs more

@@ -11,9 +11,7 @@ add_executable(test_dqn_no_alloc test_no_alloc.cpp ${_nn}/mlp.cpp ${_nn}/optim.c
 target_include_directories(test_dqn_no_alloc PRIVATE ${PENDULUM_SOURCE_ROOT}/agents/nn/include
   ${PENDULUM_SOURCE_ROOT}/agents/dqn/include)
 target_compile_definitions(test_dqn_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC EIGEN_STACK_ALLOCATION_LIMIT=1048576)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  target_compile_options(test_dqn_no_alloc PRIVATE -Wno-maybe-uninitialized)  # see agents/nn
-endif()
+pendulum_no_gcc12_intrinsic_warnings(test_dqn_no_alloc PRIVATE)
 target_link_libraries(test_dqn_no_alloc PRIVATE Eigen3::Eigen Threads::Threads Catch2::Catch2WithMain)
 if(TARGET pendulum_openblas)
   target_link_libraries(test_dqn_no_alloc PRIVATE pendulum_openblas)

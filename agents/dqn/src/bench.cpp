@@ -184,7 +184,7 @@ std::string run_bench(const BenchOptions& o) {
         UpdateLoop* loop = loops.back().get();
         figures.push_back(std::make_unique<Figure>(
             Figure{fmt::format("update {} b{} c{}", to_string(k), batch, cache), 1.0,
-                   [loop, &buffer] { loop->step(buffer); }, {}}));
+                   [loop, &buffer] { loop->step(buffer); }, {}, {}}));
         updates.push_back({k, batch, t, cache, figures.back().get()});
         all.push_back(figures.back().get());
       }
@@ -201,7 +201,7 @@ std::string run_bench(const BenchOptions& o) {
         gemms.push_back(std::make_unique<GemmLoop>(threads, type, k));
         GemmLoop* g = gemms.back().get();
         figures.push_back(std::make_unique<Figure>(
-            Figure{"gemm", 2.0 * 256 * 256 * 1024 * 1e-9, [g] { g->run(); }, {}}));
+            Figure{"gemm", 2.0 * 256 * 256 * 1024 * 1e-9, [g] { g->run(); }, {}, {}}));
         gemm_keys.push_back({k, threads, type, figures.back().get()});
         all.push_back(figures.back().get());
       }
@@ -217,7 +217,7 @@ std::string run_bench(const BenchOptions& o) {
                     obs[4] = float(i) * 0.01f;
                     sink = sink + greedy_learner.greedy_action(obs);
                   }
-                }, {}};
+                }, {}, {}};
   all.push_back(&greedy);
 
   measure(all, o.seconds);
