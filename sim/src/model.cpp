@@ -213,6 +213,45 @@ constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -218
 constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                  e6 = 22.0 / 525, e7 = -1.0 / 40;
 }  // namespace dopri
+// One Dormand-Prince 5(4) sub-step from y (k1 = f(y)): the end point yn, its right-hand side fn
+// (FSAL) and the error estimate as a fraction of the tolerance; `stage` sees every stage's point
+// and the end point (the band's crossing event). Always inlined: which multiply-adds GCC fuses
+// follows inlining, and inlined the results are the bits of the code written out at both call
+// sites before (checked as for rosenbrock_substep).
+template <class F, class Stage>
+[[gnu::always_inline]] inline double dopri5_substep(const F& f, const Vec& y, const Vec& k1, double h,
+                                                    const IntegratorTolerance& tol, Vec& yn, Vec& fn,
+                                                    Stage&& stage) {
+  using namespace dopri;
+  Vec u;
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * a21 * k1[i];
+  stage(u);
+  const Vec k2 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
+  stage(u);
+  const Vec k3 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
+  stage(u);
+  const Vec k4 = f(u);
+  for (int i = 0; i < 4; ++i) u[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
+  stage(u);
+  const Vec k5 = f(u);
+  for (int i = 0; i < 4; ++i)
+    u[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
+  stage(u);
+  const Vec k6 = f(u);
+  for (int i = 0; i < 4; ++i)
+    yn[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
+  stage(yn);
+  fn = f(yn);
+  double err = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * fn[i]);
+    const double scale = tol.abs + tol.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
+    err = std::max(err, std::fabs(e) / scale);
+  }
+  return err;
+}
 
 // Dormand-Prince 8(5,3) (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed., II.10, and their dop853.f):
 // 12 stages plus the FSAL evaluation at the end point, order 8, error estimated from the embedded 5th-
@@ -401,7 +440,6 @@ State Simulator::step_full(const State& s, double voltage, double force_noise, S
 // matches the authors' LSODA solution to < 1e-7 in every component (tests/sim).
 State Simulator::step_dormand_prince(const State& s, double voltage, double force_noise,
                                      StepStats* stats) const {
-  using namespace dopri;
   Vec y{s.x, s.xdot, s.theta, s.thetadot};
   const double T = p_.dt;
   const HeldRhs rhs(p_, voltage, force_noise);
@@ -422,30 +460,9 @@ State Simulator::step_dormand_prince(const State& s, double voltage, double forc
   while (t < T) {
     const bool last = t + h >= T * (1.0 - 1e-12);
     if (last) h = T - t;
-    Vec y2, y3, y4, y5, y6, y7;
-    for (int i = 0; i < 4; ++i) y2[i] = y[i] + h * a21 * k1[i];
-    const Vec k2 = rhs(y2);
-    for (int i = 0; i < 4; ++i) y3[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
-    const Vec k3 = rhs(y3);
-    for (int i = 0; i < 4; ++i) y4[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
-    const Vec k4 = rhs(y4);
-    for (int i = 0; i < 4; ++i)
-      y5[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
-    const Vec k5 = rhs(y5);
-    for (int i = 0; i < 4; ++i)
-      y6[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
-    const Vec k6 = rhs(y6);
-    for (int i = 0; i < 4; ++i)
-      y7[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
-    const Vec k7 = rhs(y7);
+    Vec y7, k7;
+    const double err = dopri5_substep(rhs, y, k1, h, tol_, y7, k7, [](const Vec&) {});
     evaluations += 6;
-
-    double err = 0.0;
-    for (int i = 0; i < 4; ++i) {
-      const double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
-      const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(y7[i]));
-      err = std::max(err, std::fabs(e) / scale);
-    }
     const bool give_up = accepted + rejected >= kMaxSubsteps;  // never hang a control loop
     if (err <= 1.0 || give_up) {
       t = last ? T : t + h;
@@ -596,36 +613,12 @@ State Simulator::step_switched(const State& s, double voltage, double force_nois
         evaluations += dop853::kStages;
       }
     } else {
-      using namespace dopri;
       exponent = 0.2;
-      const Vec& k1 = f0;
-      Vec y2, y3, y4, y5, y6;
-      for (int i = 0; i < 4; ++i) y2[i] = y[i] + h * a21 * k1[i];
-      const Vec k2 = rhs(y2);
-      for (int i = 0; i < 4; ++i) y3[i] = y[i] + h * (a31 * k1[i] + a32 * k2[i]);
-      const Vec k3 = rhs(y3);
-      for (int i = 0; i < 4; ++i) y4[i] = y[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
-      const Vec k4 = rhs(y4);
-      for (int i = 0; i < 4; ++i)
-        y5[i] = y[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
-      const Vec k5 = rhs(y5);
-      for (int i = 0; i < 4; ++i)
-        y6[i] = y[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
-      const Vec k6 = rhs(y6);
-      for (int i = 0; i < 4; ++i)
-        yn[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
-      fn = rhs(yn);
-      evaluations += 6;
-      for (int i = 0; i < 4; ++i) {
-        const double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * fn[i]);
-        const double scale = tol_.abs + tol_.rel * std::max(std::fabs(y[i]), std::fabs(yn[i]));
-        err = std::max(err, std::fabs(e) / scale);
-      }
       // The event: xdot reached the other side of the band (at a stage or at the end).
-      if (has_band) {
-        const double v = y[1];
-        for (double w : {y2[1], y3[1], y4[1], y5[1], y6[1], yn[1]}) crossed = crossed || (w * v <= 0.0);
-      }
+      const double v = y[1];
+      err = dopri5_substep(rhs, y, f0, h, tol_, yn, fn,
+                           [&](const Vec& w) { crossed = crossed || (has_band && w[1] * v <= 0.0); });
+      evaluations += 6;
     }
 
     const bool give_up = accepted + rejected >= kMaxSubsteps;  // never hang a control loop
