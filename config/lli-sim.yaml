@@ -3,7 +3,7 @@
 #   pendulum-lli --config config/lli-sim.yaml
 # Every key is optional (these are the defaults unless noted); unknown keys are refused.
 backend: twin            # twin | rig (the rig needs a build with libgpiod; see config/lli-rig.yaml)
-mode: lockstep           # lockstep (twin only) | real_time
+mode: lockstep           # lockstep (twin, or the rig on simulated hardware) | real_time
 
 control:
   endpoint: tcp://127.0.0.1:10010   # ROUTER; loopback only unless you bind another address
