@@ -72,7 +72,8 @@ class FastTwin {
     }
     // The next step's accelerations use this same angle (sim's sin_cos); the observation and the
     // reward take std::sin/std::cos as sim::Environment does (and any client recomputing them).
-    t_ = sim::sin_cos(s_.theta);
+    // The full model's integrator takes its own, so there it would be wasted (0.2 % of a step).
+    if constexpr (Kind == sim::ModelKind::basic) t_ = sim::sin_cos(s_.theta);
     const double cs = std::cos(s_.theta), sn = std::sin(s_.theta);
     ++steps_;
     // sim::evaluate, with the cosine we already have.
@@ -110,7 +111,7 @@ class FastTwin {
   bool frictionless_;
   double force_by_action_[sim::kActionCount]{};
   sim::State s_{};
-  sim::SinCos t_{0.0, 1.0};
+  sim::SinCos t_{0.0, 1.0};  // sim::sin_cos(s_.theta), for the basic model only
   int steps_ = 0;
 };
 
