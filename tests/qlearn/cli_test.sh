@@ -32,7 +32,7 @@ import json, sys
 lines = open(sys.argv[1]).read().splitlines()
 assert len(lines) == 1, lines
 b = json.loads(lines[0])
-for k in ("basic_steps_per_s", "full_steps_per_s"):
+for k in ("basic_steps_per_s", "full_steps_per_s", "full_integrator_only_steps_per_s", "full_rhs_per_step"):
     assert b[k] > 0, (k, b)
 assert b["basic_steps_per_s"] > 10 * b["full_steps_per_s"], b
 PY

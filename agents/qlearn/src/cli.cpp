@@ -381,8 +381,57 @@ double bench_environment(const RunConfig& c, std::uint64_t steps) {
   return double(steps) / (t1 - t0);
 }
 
+// The full model's training environment, recording what each step hands the integrator.
+struct RecordingFullTwin {
+  FastTwin<sim::ModelKind::full> twin;
+  double U;
+  std::vector<sim::State>* states;
+  std::vector<double>* voltages;
+  sim::Observation reset() { return twin.reset(); }
+  sim::Observation reset(const sim::State& start) { return twin.reset(start); }
+  Step step(int action) {
+    states->push_back(twin.state());
+    voltages->push_back(sim::action_sign(action) * U);
+    return twin.step(action);
+  }
+};
+
+struct IntegratorFigures {
+  double steps_per_s, rhs_per_step;
+};
+
+// The integrator alone on the inputs of a full-model training run (the timed run's own: same
+// configuration and seed, hence the same states and actions), replayed through sim::Simulator.
+// Against full_steps_per_s this is the share of a training step that is not the integrator's;
+// the right-hand sides per step compare with bench_sim's fixed action pattern.
+IntegratorFigures bench_full_integrator(const RunConfig& c) {
+  std::vector<sim::State> states;
+  std::vector<double> voltages;
+  states.reserve(c.q.total_steps + std::size_t(c.task.episode_steps));
+  voltages.reserve(states.capacity());
+  {
+    Agent agent(c, make_grid(c, "bench"));
+    RecordingFullTwin env{FastTwin<sim::ModelKind::full>(c.model, c.task), c.model.U, &states, &voltages};
+    FastTwin<sim::ModelKind::full> eval_env(c.model, c.task);
+    agent.train(env, eval_env, TrainHooks{});
+  }
+  const sim::Simulator simulator(c.model);
+  long rhs = 0;
+  double sink = 0.0;
+  const double t0 = thread_cpu_s();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    sim::StepStats stats;
+    sink += simulator.step(states[i], voltages[i], 0.0, &stats).x;
+    rhs += stats.rhs_evaluations;
+  }
+  const double t1 = thread_cpu_s();
+  if (sink == 1234.5) std::puts("");  // keep the loop
+  const double n = double(states.size());
+  return {n / (t1 - t0), double(rhs) / n};
+}
+
 int cmd_bench(const BenchArgs& a) {
-  std::vector<double> basic, basic_min, env_only, full;
+  std::vector<double> basic, basic_min, env_only, full, full_integrator, full_rhs;
   const auto nb = std::uint64_t(a.basic_steps), nf = std::uint64_t(a.full_steps);
   for (int i = 0; i < a.repeats; ++i) {
     RunConfig c = bench_config(sim::ModelKind::basic, nb);
@@ -390,15 +439,20 @@ int cmd_bench(const BenchArgs& a) {
     c.q.epsilon_decay_fraction = 1e-12;  // epsilon = epsilon_min from the first episode
     basic_min.push_back(bench_training(c));
     env_only.push_back(bench_environment(c, nb));
-    full.push_back(bench_training(bench_config(sim::ModelKind::full, nf)));
+    const RunConfig f = bench_config(sim::ModelKind::full, nf);
+    full.push_back(bench_training(f));
+    const IntegratorFigures integrator = bench_full_integrator(f);
+    full_integrator.push_back(integrator.steps_per_s);
+    full_rhs.push_back(integrator.rhs_per_step);
   }
   std::printf(
       "{\"basic_steps_per_s\": %.4g, \"basic_steps_per_s_epsilon_min\": %.4g, "
-      "\"basic_env_only_steps_per_s\": %.4g, \"full_steps_per_s\": %.4g, \"repeats\": %d, "
+      "\"basic_env_only_steps_per_s\": %.4g, \"full_steps_per_s\": %.4g, "
+      "\"full_integrator_only_steps_per_s\": %.4g, \"full_rhs_per_step\": %.4g, \"repeats\": %d, "
       "\"basic_steps\": %llu, \"full_steps\": %llu, \"statistic\": \"median\", \"clock\": \"thread_cpu\", "
       "\"basic_grid\": \"10-bin\", \"full_grid\": \"50-bin\"}\n",
-      median(basic), median(basic_min), median(env_only), median(full), a.repeats,
-      (unsigned long long)nb, (unsigned long long)nf);
+      median(basic), median(basic_min), median(env_only), median(full), median(full_integrator),
+      median(full_rhs), a.repeats, (unsigned long long)nb, (unsigned long long)nf);
   return 0;
 }
 
@@ -450,7 +504,7 @@ int main_cli(int argc, char** argv) {
   robust->footer("Example: pendulum-qlearn robustness --checkpoint runs/q10/qtable_best.bin --out runs/q10/robustness");
 
   BenchArgs ba;
-  auto* bench = app.add_subcommand("bench", "training steps per second, basic and full model (JSON line, medians)");
+  auto* bench = app.add_subcommand("bench", "training steps per second, basic and full model, and the full model's integrator alone on the same run (JSON line, medians)");
   bench->add_option("--basic-steps", ba.basic_steps, "steps per basic-model run")
       ->check(CLI::PositiveNumber)->capture_default_str();
   bench->add_option("--full-steps", ba.full_steps, "steps per full-model run")
