@@ -120,23 +120,26 @@ fi
 cd "$build"
 start=$(date +%s)
 set +e
-nice -n 10 ctest --output-on-failure -j"$jobs" --timeout 1200 "$@" 2>&1 | tee "$build/ctest.log"
+# The JUnit report keeps every test's output (a skipped test's reason too) in a file of this run's
+# own; Testing/Temporary/LastTest.log would be rewritten by any other ctest in the folder meanwhile.
+nice -n 10 ctest --output-on-failure -j"$jobs" --timeout 1200 --output-junit "$build/ctest-junit.xml" "$@" 2>&1 |
+  tee "$build/ctest.log"
 status=${PIPESTATUS[0]}
 set -e
 say "ctest: $(( $(date +%s) - start )) s"
 # ctest names the skipped tests but not why: each one's "SKIPPED: <reason>" line from its output.
-python3 - "$build/ctest.log" "$build/Testing/Temporary/LastTest.log" <<'PY'
-import re, sys
-skipped = re.findall(r"Test +#\d+: (.+?) \.+\s*\*+Skipped", open(sys.argv[1], errors="replace").read())
-log = open(sys.argv[2], errors="replace").read()
-reasons = {}
-for block in re.split(r"\n-{58}\n(?=\d+/\d+ Testing: )", log):
-    m = re.match(r"\d+/\d+ Testing: (.*)\n", block)
-    if m:
-        lines = [l.strip() for l in block.splitlines() if "SKIPPED:" in l]
-        reasons[m.group(1)] = lines[0] if lines else "(no reason printed)"
+python3 - "$build/ctest-junit.xml" <<'PY'
+import sys
+import xml.etree.ElementTree as ET
+skipped = []
+for case in ET.parse(sys.argv[1]).iter("testcase"):
+    if case.find("skipped") is None:
+        continue
+    out = case.find("system-out")
+    lines = [l.strip() for l in ((out.text or "") if out is not None else "").splitlines() if "SKIPPED:" in l]
+    skipped.append((case.get("name"), lines[0] if lines else "(no reason printed)"))
 print(f"arm64: {len(skipped)} tests skipped under emulation:")
-for name in skipped:
-    print(f"  {name}: {reasons.get(name, '(not in LastTest.log)')}")
+for name, reason in skipped:
+    print(f"  {name}: {reason}")
 PY
 exit $status

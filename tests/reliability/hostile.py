@@ -252,8 +252,8 @@ RESULTS = []
 
 def real_time_attack(name, settings=(), label=None, bounded=True):
     """The attack against the real-time twin with a steady controller: figures and checks."""
-    h.skip_if_emulated(f"{name} is a real-time attack: its premise is a steady controller answered at "
-                       "the next 50 ms tick (>= 95 %) and SIGTERM honoured within 1 s while the "
+    h.skip_if_emulated(f"{label or name} is a real-time attack: its premise is a steady controller "
+                       "answered at the next 50 ms tick (>= 95 %) and SIGTERM honoured within 1 s while the "
                        "attacker runs; under emulation the daemon is ten times slower, so the bounds "
                        "measure the emulator, not the daemon")
     import fault_injection as fi
