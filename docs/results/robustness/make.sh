@@ -84,6 +84,29 @@ done
 for n in fast-noise175-fixed fast-noise175-hist4-fixed fast-noise175-hist4-fixed-75k fast-noise175-omega30-hist4; do
   grid $n --set task.measurement_noise_sigma_theta=0
 done
+# Third round (README.md): the paper preset with noise training and a history, and what was added
+# to it; then the quick preset, randomised, with a history and random starts.
+paper_noise=(--config config/dqn-paper.yaml --set dqn.threads=1 --set dqn.observation_history=4
+  --set task.measurement_noise_sigma_theta=0.0175)
+train paper-noise175-hist4 "${paper_noise[@]}"
+train paper-noise175-hist4-s2 "${paper_noise[@]}" --set seed=2
+train paper-noise175-hist4-omega20 "${paper_noise[@]}" --set 'model.randomize.omega=[0.8,1.2]'
+train paper-noise175-hist4-randreset "${paper_noise[@]}" --set task.reset_mode=random_theta_thetadot
+train paper-rand-noise175-hist4 --config config/dqn-paper.yaml --set dqn.threads=1 --set dqn.observation_history=4 \
+  --set 'model.randomize.factor=[0.8,1.2]' --set 'model.randomize.action_delay_s=[0,0.02]' \
+  --set 'model.randomize.measurement_noise_sigma_theta=[0.0175,0.0175]'
+fast_rand=(--config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1
+  --set dqn.observation_history=4 --set task.reset_mode=random_theta_thetadot)
+train fast-rand-hist4-randreset "${fast_rand[@]}"
+train fast-rand-noise175-hist4-randreset "${fast_rand[@]}" --set 'model.randomize.measurement_noise_sigma_theta=[0.0175,0.0175]'
+for n in paper-noise175-hist4 paper-noise175-hist4-s2 paper-noise175-hist4-omega20 paper-noise175-hist4-randreset; do
+  grid $n --set task.measurement_noise_sigma_theta=0
+done
+for n in paper-rand-noise175-hist4 fast-rand-hist4-randreset fast-rand-noise175-hist4-randreset; do
+  grid $n
+done
+cp "$runs/paper-noise175-hist4/best.pb" "$out/paper-noise175-hist4/best.pb"
+
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
   --run "randomised (300k)=$runs/fast-randomized-300k/robustness" \
