@@ -377,7 +377,8 @@ double bench_environment(const RunConfig& c, std::uint64_t steps) {
     if (s.terminated || s.truncated) env.reset();
   }
   const double t1 = thread_cpu_s();
-  if (sink == 1234.5) std::puts("");  // keep the loop
+  volatile double keep = sink;  // the loop's results are used, so it is not optimised away
+  (void)keep;
   return double(steps) / (t1 - t0);
 }
 
@@ -425,7 +426,8 @@ IntegratorFigures bench_full_integrator(const RunConfig& c) {
     rhs += stats.rhs_evaluations;
   }
   const double t1 = thread_cpu_s();
-  if (sink == 1234.5) std::puts("");  // keep the loop
+  volatile double keep = sink;  // the loop's results are used, so it is not optimised away
+  (void)keep;
   const double n = double(states.size());
   return {n / (t1 - t0), double(rhs) / n};
 }
