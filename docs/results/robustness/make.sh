@@ -92,6 +92,10 @@ train paper-noise175-hist4 "${paper_noise[@]}"
 train paper-noise175-hist4-s2 "${paper_noise[@]}" --set seed=2
 train paper-noise175-hist4-omega20 "${paper_noise[@]}" --set 'model.randomize.omega=[0.8,1.2]'
 train paper-noise175-hist4-randreset "${paper_noise[@]}" --set task.reset_mode=random_theta_thetadot
+train paper-noise175-hist4-omega20-300k "${paper_noise[@]}" --set 'model.randomize.omega=[0.8,1.2]' \
+  --set dqn.total_timesteps=300000
+train paper-noise175-hist4-omega30-300k "${paper_noise[@]}" --set 'model.randomize.omega=[0.7,1.3]' \
+  --set dqn.total_timesteps=300000
 train paper-rand-noise175-hist4 --config config/dqn-paper.yaml --set dqn.threads=1 --set dqn.observation_history=4 \
   --set 'model.randomize.factor=[0.8,1.2]' --set 'model.randomize.action_delay_s=[0,0.02]' \
   --set 'model.randomize.measurement_noise_sigma_theta=[0.0175,0.0175]'
@@ -99,7 +103,8 @@ fast_rand=(--config config/dqn-randomized.yaml --set dqn.total_timesteps=300000 
   --set dqn.observation_history=4 --set task.reset_mode=random_theta_thetadot)
 train fast-rand-hist4-randreset "${fast_rand[@]}"
 train fast-rand-noise175-hist4-randreset "${fast_rand[@]}" --set 'model.randomize.measurement_noise_sigma_theta=[0.0175,0.0175]'
-for n in paper-noise175-hist4 paper-noise175-hist4-s2 paper-noise175-hist4-omega20 paper-noise175-hist4-randreset; do
+for n in paper-noise175-hist4 paper-noise175-hist4-s2 paper-noise175-hist4-omega20 paper-noise175-hist4-omega20-300k \
+    paper-noise175-hist4-omega30-300k paper-noise175-hist4-randreset; do
   grid $n --set task.measurement_noise_sigma_theta=0
 done
 for n in paper-rand-noise175-hist4 fast-rand-hist4-randreset fast-rand-noise175-hist4-randreset; do
