@@ -309,6 +309,8 @@ def real_time_attack(name, settings=(), label=None, bounded=True):
         h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
     h.check_watchdog(samples, WATCHDOG)
     h.check(growth <= RSS_BOUND_KB, f"RSS grew {growth} kB (bound {RSS_BOUND_KB} kB)")
+    if code != 0:  # why it did not end cleanly: the daemon's last words
+        print("  the daemon's log, last lines:\n    " + "\n    ".join(d.log().splitlines()[-8:]))
     h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
     return attack_lines.lines
 
@@ -340,6 +342,8 @@ def lockstep_attack(name):
           f"RSS {rss0} -> peak {peak} kB; SIGTERM -> exit in {stop_s * 1000:.0f} ms")
     h.check(steps >= 100, f"the lockstep client kept stepping ({steps} steps)")
     h.check(peak - rss0 <= RSS_BOUND_KB, f"RSS grew {peak - rss0} kB (bound {RSS_BOUND_KB} kB)")
+    if code != 0:  # why it did not end cleanly: the daemon's last words
+        print("  the daemon's log, last lines:\n    " + "\n    ".join(d.log().splitlines()[-8:]))
     h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
 
 

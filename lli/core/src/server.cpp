@@ -507,6 +507,13 @@ void Server::log_stats(std::int64_t now_ns, bool force) {
   last_logged_ = s;
 }
 
+namespace {
+// A signal arrived during a socket call: libzmq gives up before taking or handing over a message
+// (EINTR from any call, not only poll, when the signal lands inside it). The daemon handles only
+// its stop signals, so the loop goes on to look at the stop flag; anything else is an error.
+bool interrupted(const zmq::error_t& e) { return e.num() == EINTR; }
+}  // namespace
+
 void Server::run(const std::atomic<bool>& stop) {
   last_stats_ns_ = clock_.now_ns();
   if (daemon_.config().mode == Mode::lockstep) run_lockstep(stop);
@@ -522,16 +529,15 @@ void Server::run_lockstep(const std::atomic<bool>& stop) {
   while (!stop.load(std::memory_order_relaxed)) {
     try {
       zmq::poll(items, std::chrono::milliseconds(100));
+      const std::int64_t now = clock_.now_ns();
+      if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
+      if (items[1].revents & ZMQ_POLLIN) drain_monitor();
+      if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, now);
+      daemon_.expire_lease(clock_.now_ns());
+      log_stats(now);
     } catch (const zmq::error_t& e) {
-      if (e.num() == EINTR) continue;
-      throw;
+      if (!interrupted(e)) throw;
     }
-    const std::int64_t now = clock_.now_ns();
-    if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
-    if (items[1].revents & ZMQ_POLLIN) drain_monitor();
-    if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, now);
-    daemon_.expire_lease(clock_.now_ns());
-    log_stats(now);
   }
 }
 
@@ -550,13 +556,12 @@ void Server::run_real_time(const std::atomic<bool>& stop) {
       if (remaining <= margin || stop.load(std::memory_order_relaxed)) break;
       try {
         zmq::poll(items, std::chrono::milliseconds((remaining - margin) / 1'000'000));
+        if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
+        if (items[1].revents & ZMQ_POLLIN) drain_monitor();
+        if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, clock_.now_ns());
       } catch (const zmq::error_t& e) {
-        if (e.num() == EINTR) continue;
-        throw;
+        if (!interrupted(e)) throw;
       }
-      if (items.size() > 2 && (items[2].revents & ZMQ_POLLIN)) serve_zap();
-      if (items[1].revents & ZMQ_POLLIN) drain_monitor();
-      if (items[0].revents & ZMQ_POLLIN) serve_ready(kMaxMessagesPerWake, clock_.now_ns());
     }
     if (stop.load(std::memory_order_relaxed)) break;
     while (!clock_.sleep_until(scheduler.next_deadline()))
@@ -564,8 +569,12 @@ void Server::run_real_time(const std::atomic<bool>& stop) {
     const std::int64_t now = clock_.now_ns();
     const std::uint32_t periods = scheduler.on_wake(now);
     daemon_.tick(now, periods);
-    send_deferred();
-    publish_telemetry();
+    try {
+      send_deferred();
+      publish_telemetry();
+    } catch (const zmq::error_t& e) {
+      if (!interrupted(e)) throw;
+    }
     scheduler.after_tick(clock_.now_ns());
     daemon_.record_scheduler(scheduler.overruns(), scheduler.max_lateness_ns());
     log_stats(now);
