@@ -247,6 +247,13 @@ def sigterm_seconds(d):
     return (10.0, -9) if code == -1 else (time.monotonic() - t0, code)
 
 
+def check_sigterm(d, stop_s, code):
+    """SIGTERM during the attack ended the daemon cleanly and in time; if not, its last words."""
+    if code != 0:
+        print("  the daemon's log, last lines:\n    " + "\n    ".join(d.log().splitlines()[-8:]))
+    h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
+
+
 RESULTS = []
 
 
@@ -309,9 +316,7 @@ def real_time_attack(name, settings=(), label=None, bounded=True):
         h.check(max(during) <= 3, f"no step answered later than the 3rd tick (worst {max(during)})")
     h.check_watchdog(samples, WATCHDOG)
     h.check(growth <= RSS_BOUND_KB, f"RSS grew {growth} kB (bound {RSS_BOUND_KB} kB)")
-    if code != 0:  # why it did not end cleanly: the daemon's last words
-        print("  the daemon's log, last lines:\n    " + "\n    ".join(d.log().splitlines()[-8:]))
-    h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
+    check_sigterm(d, stop_s, code)
     return attack_lines.lines
 
 
@@ -342,9 +347,7 @@ def lockstep_attack(name):
           f"RSS {rss0} -> peak {peak} kB; SIGTERM -> exit in {stop_s * 1000:.0f} ms")
     h.check(steps >= 100, f"the lockstep client kept stepping ({steps} steps)")
     h.check(peak - rss0 <= RSS_BOUND_KB, f"RSS grew {peak - rss0} kB (bound {RSS_BOUND_KB} kB)")
-    if code != 0:  # why it did not end cleanly: the daemon's last words
-        print("  the daemon's log, last lines:\n    " + "\n    ".join(d.log().splitlines()[-8:]))
-    h.check(code == 0 and stop_s <= 1.0, f"SIGTERM during the attack: exit {code} in {stop_s:.2f} s (bound 1 s)")
+    check_sigterm(d, stop_s, code)
 
 
 def scenario_attack(name, lockstep=False, settings=(), label=None, bounded=True):
