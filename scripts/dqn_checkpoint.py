@@ -129,7 +129,8 @@ def main():
     m = policy.message
     print(f"{a.checkpoint}: {m.kind} checkpoint, network {'-'.join(map(str, policy.sizes))}, "
           f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V"
-          + (f", input: the last {policy.history} observations" if policy.history > 1 else ""))
+          + (f", input: the last {policy.history} observations" if policy.history > 1 else "")
+          + (f", worst selection plant {m.selection_score:.4f}" if m.HasField("selection_score") else ""))
     if a.trajectory:
         checked, bad, ties = compare_trajectory(policy, a.trajectory)
         print(f"{a.trajectory}: {checked} actions compared, {bad} differ, {ties} ties within 1e-4")

@@ -52,6 +52,51 @@ set -e
 [ $rc2 -eq 2 ] && grep -q "model.randomize" "$tmp/err2" || fail "daemon: rc $rc2, $(cat "$tmp/err2")"
 [ $rc3 -ne 0 ] || fail "--out is required"
 
+# eval.selection: best.pb is the network with the best worst score over the selection plants. The
+# selection only adds evaluations (fresh twins), so training is the plain run's, evaluation for
+# evaluation; the two runs differ only in which network best.pb is.
+sel='eval.selection={parameters: [omega], factors: [0.8, 1.25], action_delay_s: [], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}'
+"$dqn" train --config "$tiny" --run-dir "$tmp/sel-plain" --set dqn.total_timesteps=8000 > /dev/null 2>&1
+"$dqn" train --config "$tiny" --run-dir "$tmp/sel" --set dqn.total_timesteps=8000 --set "$sel" > /dev/null 2>&1
+cmp -s "$tmp/sel/inference.csv" "$tmp/sel-plain/inference.csv" || fail "the selection changed the training"
+[ "$(cut -d, -f2 "$tmp/sel/selection/robustness.csv" | tail -n +2 | tr '\n' ';')" = "nominal;omega x0.8;omega x1.25;" ] \
+  || fail "selection report: $(cut -d, -f2 "$tmp/sel/selection/robustness.csv" | tr '\n' ';')"
+# Interrupted and resumed, the run keeps its best selection score and ends with the same best.pb.
+"$dqn" train --config "$tiny" --run-dir "$tmp/sel-resumed" --set dqn.total_timesteps=8000 --set "$sel" \
+  --stop-after-steps 4001 > /dev/null 2>&1
+"$dqn" train --resume "$tmp/sel-resumed" > /dev/null 2>&1
+cmp -s "$tmp/sel/best.pb" "$tmp/sel-resumed/best.pb" || fail "resumed run: another best.pb"
+/usr/bin/python3 - "$tmp" "$root/scripts" <<'PY'
+import csv, json, re, sys
+tmp = sys.argv[1]
+sys.path.insert(0, sys.argv[2])
+import dqn_checkpoint
+log = open(f"{tmp}/sel/train.log").read()
+worst = {int(s): float(w) for s, w in re.findall(r"step (\d+): score \S+, worst of 3 selection plants (\S+)", log)}
+assert len(worst) == 8, f"one selection per evaluation: {worst}"
+nominal = {}
+for r in csv.DictReader(open(f"{tmp}/sel/inference.csv")):
+    nominal.setdefault(int(r["train_step"]), []).append(float(r["return"]))
+nominal = {s: sum(v) / len(v) for s, v in nominal.items()}
+best = max(worst, key=lambda s: (worst[s], -s))    # the first of equal scores is kept
+m = dqn_checkpoint.load(f"{tmp}/sel/best.pb").message
+assert m.train_step == best, (m.train_step, best, worst)
+assert abs(m.selection_score - worst[best]) < 5e-5, (m.selection_score, worst[best])
+assert abs(m.score - nominal[best]) < 1e-9, (m.score, nominal[best])
+rows = list(csv.DictReader(open(f"{tmp}/sel/selection/robustness.csv")))
+assert abs(min(float(r["score"]) for r in rows) - m.selection_score) < 1e-6, "report is best.pb's"
+s = json.load(open(f"{tmp}/sel/summary.json"))
+assert s["best_step"] == best and s["selection_plants"] == 3 and abs(s["best_selection_score"] - m.selection_score) < 1e-12, s
+plain = dqn_checkpoint.load(f"{tmp}/sel-plain/best.pb").message
+assert not plain.HasField("selection_score")
+assert plain.train_step == max(nominal, key=lambda s: (nominal[s], -s)), (plain.train_step, nominal)
+print(f"selection: best.pb at step {best} (worst {worst[best]:.4f}); by the nominal score alone step {plain.train_step}")
+PY
+set +e
+"$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel" --set 'eval.selection={factor: [0.8]}' 2> "$tmp/err4"; rc4=$?
+set -e
+[ $rc4 -eq 2 ] && grep -q "eval.selection.factor" "$tmp/err4" || fail "bad selection key: rc $rc4, $(cat "$tmp/err4")"
+
 # The report script: combined table and figure.
 /usr/bin/python3 "$root/scripts/plot_robustness.py" --run plain="$tmp/plain/rob" --run randomised="$tmp/rand/rob" \
   --out "$tmp/fig.png" --table "$tmp/table.md" --csv "$tmp/table.csv" > /dev/null

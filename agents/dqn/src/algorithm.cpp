@@ -1,5 +1,6 @@
 #include "pendulum/dqn/algorithm.hpp"
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -156,6 +157,7 @@ void serialize(const TrainingState& s, v1::DqnCheckpoint* ck) {
   n->set_cpu_s(k.cpu_s);
   n->set_best_score(k.best_score);
   n->set_best_step(k.best_step);
+  if (std::isfinite(k.best_selection_score)) n->set_best_selection_score(k.best_selection_score);
   n->set_first_target_step(k.first_target_step);
   n->set_first_target_wall_s(k.first_target_wall_s);
   n->set_last_score(k.last_score);
@@ -205,6 +207,8 @@ void restore(TrainingState& s, const v1::DqnCheckpoint& ck, const std::string& s
   k.cpu_s = n.cpu_s();
   k.best_score = n.best_score();
   k.best_step = n.best_step();
+  k.best_selection_score =
+      n.has_best_selection_score() ? n.best_selection_score() : -std::numeric_limits<double>::infinity();
   k.last_score = n.last_score();
   k.first_target_step = n.first_target_step();
   k.first_target_wall_s = n.first_target_wall_s();

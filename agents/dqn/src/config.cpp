@@ -121,7 +121,14 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
   rc.env.task = rc.task;
   rc.env.seed = rc.seed;
   env::read_environment(top.child("env"), rc.env);
-  rc.eval = experiment::read_eval_protocol(top.child("eval"), {.per_decade = false, .target = true});
+  base::ConfigSection eval = top.child("eval");
+  if (eval.has("selection")) {
+    if (!rc.env.in_process())
+      eval.fail("selection", "changes the plant, so it needs the in-process twin (env.endpoint: local), not '" +
+                                 rc.env.endpoint + "'");
+    rc.selection = experiment::read_robustness_grid(eval.child("selection"));
+  }
+  rc.eval = experiment::read_eval_protocol(eval, {.per_decade = false, .target = true});
   rc.dqn = read_dqn(top.child("dqn"));
   top.finish();
   rc.yaml = YAML::Dump(root);

@@ -81,6 +81,9 @@ TrainResult train(const TrainOptions& opt) {
   if (rc.env.randomize.enabled())
     log.line(wall(), "training plants drawn per episode: " + rc.env.randomize.describe() +
                          " (evaluations on the configured plant)");
+  if (rc.selection)
+    log.line(wall(), fmt::format("best.pb chosen by the worst score over {} plants (eval.selection)",
+                                 rc.selection->cases().size()));
 
   // ---- Checkpoints: best.pb is the network, last.pb the whole training state.
   auto network_checkpoint = [&](const char* kind, double score) {
@@ -112,12 +115,32 @@ TrainResult train(const TrainOptions& opt) {
 
   // ---- The evaluation protocol (docs/evaluation.md) on the online network.
   bool reached = rc.eval.stop_at_target && k.first_target_step >= 0;  // the run stops at the target
+  // With eval.selection, best.pb is the network whose worst plant of the selection is best, and
+  // selection/robustness.csv is that network's report on it.
   auto evaluate_now = [&](std::int64_t due_step) {
     const auto r = evaluate_policy(state.learner.online(), envs.evaluation(), rc.eval);
     ++k.evaluations;
     folder->inference_rows(std::uint64_t(due_step), r);
     k.last_score = r.score;
-    if (k.last_score > k.best_score) {
+    std::string selection_note;
+    if (rc.selection) {
+      const auto plants = evaluate_policy_on_grid(state.learner.online(), *rc.selection, rc.env, rc.eval);
+      const auto worst = std::min_element(plants.begin(), plants.end(), [](const auto& a, const auto& b) {
+        return a.result.score < b.result.score;
+      });
+      selection_note = fmt::format(", worst of {} selection plants {:.4f} ({})", plants.size(),
+                                   worst->result.score, worst->plant.name);
+      if (worst->result.score > k.best_selection_score) {
+        k.best_selection_score = worst->result.score;
+        k.best_score = k.last_score;
+        k.best_step = due_step;
+        v1::DqnCheckpoint ck = network_checkpoint("best", k.best_score);
+        ck.set_selection_score(k.best_selection_score);
+        write_checkpoint(folder->file("best.pb"), ck);
+        experiment::write_robustness_report(folder->file("selection"), plants,
+                                            fmt::format("best.pb (step {}) on eval.selection", due_step));
+      }
+    } else if (k.last_score > k.best_score) {
       k.best_score = k.last_score;
       k.best_step = due_step;
       write_checkpoint(folder->file("best.pb"), network_checkpoint("best", k.best_score));
@@ -126,8 +149,12 @@ TrainResult train(const TrainOptions& opt) {
       k.first_target_step = due_step;
       k.first_target_wall_s = wall();
     }
-    log.line(wall(), fmt::format("step {}: score {:.4f} (best {:.4f} at {})", due_step, k.last_score,
-                                 k.best_score, k.best_step));
+    if (rc.selection)
+      log.line(wall(), fmt::format("step {}: score {:.4f}{} (best.pb: step {}, worst {:.4f})", due_step,
+                                   k.last_score, selection_note, k.best_step, k.best_selection_score));
+    else
+      log.line(wall(), fmt::format("step {}: score {:.4f} (best {:.4f} at {})", due_step, k.last_score,
+                                   k.best_score, k.best_step));
     reached = rc.eval.stop_at_target && k.first_target_step >= 0;
   };
 
@@ -233,6 +260,9 @@ TrainResult train(const TrainOptions& opt) {
       .set("env", rc.env.endpoint)
       .set("amplitude_V", amplitude);
   if (rc.env.randomize.enabled()) summary.set("randomize", rc.env.randomize.describe());
+  if (rc.selection)
+    summary.set("selection_plants", std::int64_t(rc.selection->cases().size()))
+        .set("best_selection_score", k.best_selection_score);
   folder->write_summary(summary);
   log.line(wall(), fmt::format("done: {} steps, {} episodes, best {:.4f} at step {}", k.total_steps, k.episodes,
                                k.best_score, k.best_step));

@@ -137,17 +137,9 @@ int cmd_robustness(const std::string& checkpoint, const std::string& config, con
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  nn::Vector a, b;
-  dqn::ObservationHistory history(dqn::observation_history(ck, net, checkpoint));
-  bool fresh = true;  // the next observation is an episode's first
-  const auto results = experiment::evaluate_grid(
-      experiment::load_robustness_grid(grid), rc.env, rc.eval,
-      [&](const sim::Observation& o) {
-        const float* obs = fresh ? history.reset(o) : history.push(o);
-        fresh = false;
-        return nn::argmax_action(net, obs, a, b);
-      },
-      [&] { fresh = true; });
+  dqn::observation_history(ck, net, checkpoint);  // the layout and the network agree
+  const auto results =
+      dqn::evaluate_policy_on_grid(net, experiment::load_robustness_grid(grid), rc.env, rc.eval);
   if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
   experiment::write_robustness_report(out, results, label);
   fmt::print("{}", experiment::robustness_markdown(results, label));

@@ -25,6 +25,7 @@ struct Counters {
   double cpu_s = 0.0;
   double best_score = -std::numeric_limits<double>::infinity();
   std::int64_t best_step = -1;
+  double best_selection_score = -std::numeric_limits<double>::infinity();  // eval.selection only
   double last_score = std::numeric_limits<double>::quiet_NaN();
   std::int64_t first_target_step = -1;
   double first_target_wall_s = std::numeric_limits<double>::quiet_NaN();

@@ -5,11 +5,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "pendulum/env/make_environment.hpp"
 #include "pendulum/experiment/protocol.hpp"
+#include "pendulum/experiment/robustness.hpp"
 #include "pendulum/nn/mlp.hpp"
 #include "pendulum/sim/parameters.hpp"
 #include "pendulum/sim/task.hpp"
@@ -60,6 +62,10 @@ struct RunConfig {
   sim::TaskConfig task{};
   env::EnvironmentSpec env{};  // endpoint, action_noise_percent, timeout_ms (+ model, task, seed)
   EvalConfig eval{};
+  // eval.selection (keys as in a `robustness --grid` file): at every evaluation the network is also
+  // scored on these plants, and best.pb is the network with the best worst score over them (the
+  // configured plant included) instead of the best score on the configured plant. Unset: off.
+  std::optional<experiment::RobustnessGrid> selection;
   DqnConfig dqn{};
   std::string yaml;            // the whole configuration as used (after --set), for the run folder
 };

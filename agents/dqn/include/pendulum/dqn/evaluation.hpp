@@ -8,6 +8,7 @@
 
 #include "pendulum/env/make_environment.hpp"
 #include "pendulum/experiment/protocol.hpp"
+#include "pendulum/experiment/robustness.hpp"
 #include "pendulum/nn/mlp.hpp"
 
 namespace pendulum::dqn {
@@ -57,5 +58,10 @@ class ObservationHistory {
 experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks = {});
+
+// The same greedy policy on every plant of `grid` around `nominal` (experiment::evaluate_grid).
+std::vector<experiment::CaseResult> evaluate_policy_on_grid(const nn::Mlp& net, const experiment::RobustnessGrid& grid,
+                                                            const env::EnvironmentSpec& nominal,
+                                                            const experiment::EvalProtocol& protocol);
 
 }  // namespace pendulum::dqn
