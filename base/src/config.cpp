@@ -18,6 +18,12 @@ std::string override_origin(const std::string& file, const std::string& path) {
   std::lock_guard lock(g_origins_mutex);
   const auto it = g_origins.find({file, path});
   if (it != g_origins.end()) return it->second;
+  // A key inside a value an override set ("--set 'eval.selection={factor: [1]}'") comes from it.
+  for (std::string parent = path; parent.rfind('.') != std::string::npos;) {
+    parent.resize(parent.rfind('.'));
+    const auto p = g_origins.find({file, parent});
+    if (p != g_origins.end()) return p->second;
+  }
   // An override that made a whole section ("--set nosuch.key=1") is the origin of that section.
   for (auto i = g_origins.lower_bound({file, path + "."});
        i != g_origins.end() && i->first.first == file && i->first.second.rfind(path + ".", 0) == 0; ++i)

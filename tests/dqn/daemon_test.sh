@@ -31,4 +31,16 @@ grep -q '"score"' "$tmp/eval.json" || lli_fail "eval printed no score"
 "$dqn" run --checkpoint "$tmp/remote/best.pb" --env "$endpoint" --episodes 2 > "$tmp/run.json" || lli_fail "run through the daemon"
 grep -q '"episodes": 2' "$tmp/run.json" || lli_fail "run did not report 2 episodes"
 grep -q '"inference_us": {"median": ' "$tmp/run.json" || lli_fail "run did not report inference time"
+# A policy trained on drawn plants and chosen on a selection grid (both only in-process) runs on
+# the daemon's one plant: its checkpoint's training-only keys do not apply to using it.
+"$dqn" train --config "$root/tests/dqn/data/tiny.yaml" --run-dir "$tmp/rand" --set dqn.total_timesteps=1000 \
+  --set 'model.randomize.factor=[0.8,1.2]' \
+  --set 'eval.selection={parameters: [omega], factors: [0.9], action_delay_s: [], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' \
+  > /dev/null 2>&1 || lli_fail "randomised local train"
+"$dqn" eval --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --json > "$tmp/rand-eval.json" \
+  || lli_fail "eval of a randomised policy through the daemon"
+grep -q '"score"' "$tmp/rand-eval.json" || lli_fail "randomised eval printed no score"
+"$dqn" run --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --episodes 1 > "$tmp/rand-run.json" \
+  || lli_fail "run of a randomised policy through the daemon"
+grep -q '"episodes": 1' "$tmp/rand-run.json" || lli_fail "randomised run did not report 1 episode"
 echo "daemon ok"

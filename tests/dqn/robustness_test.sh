@@ -49,7 +49,7 @@ set +e
 "$dqn" robustness --checkpoint "$tmp/plain/best.pb" 2> /dev/null; rc3=$?
 set -e
 [ $rc1 -eq 2 ] && grep -q "bad.yaml" "$tmp/err1" && grep -q "factor" "$tmp/err1" || fail "bad grid key: rc $rc1, $(cat "$tmp/err1")"
-[ $rc2 -eq 2 ] && grep -q "model.randomize" "$tmp/err2" || fail "daemon: rc $rc2, $(cat "$tmp/err2")"
+[ $rc2 -eq 2 ] && grep -q "in-process twin only" "$tmp/err2" || fail "daemon: rc $rc2, $(cat "$tmp/err2")"
 [ $rc3 -ne 0 ] || fail "--out is required"
 
 # eval.selection: best.pb is the network with the best worst score over the selection plants. The
@@ -61,10 +61,18 @@ sel='eval.selection={parameters: [omega], factors: [0.8, 1.25], action_delay_s: 
 cmp -s "$tmp/sel/inference.csv" "$tmp/sel-plain/inference.csv" || fail "the selection changed the training"
 [ "$(cut -d, -f2 "$tmp/sel/selection/robustness.csv" | tail -n +2 | tr '\n' ';')" = "nominal;omega x0.8;omega x1.25;" ] \
   || fail "selection report: $(cut -d, -f2 "$tmp/sel/selection/robustness.csv" | tr '\n' ';')"
-# Interrupted and resumed, the run keeps its best selection score and ends with the same best.pb.
+# Interrupted and resumed, the run keeps its best selection score: every evaluation after the
+# resume keeps or replaces best.pb as the uninterrupted run did, which ends with the same best.pb.
 "$dqn" train --config "$tiny" --run-dir "$tmp/sel-resumed" --set dqn.total_timesteps=8000 --set "$sel" \
   --stop-after-steps 4001 > /dev/null 2>&1
+set +e
+"$dqn" train --resume "$tmp/sel-resumed" --set 'eval.selection.factors=[0.9]' 2> "$tmp/err5"; rc5=$?
+set -e
+[ $rc5 -eq 2 ] && grep -q "eval.selection differs" "$tmp/err5" || fail "changed selection on resume: rc $rc5, $(cat "$tmp/err5")"
 "$dqn" train --resume "$tmp/sel-resumed" > /dev/null 2>&1
+steps() { sed -n 's/^\[ *[0-9.]* s\] \(step [0-9]*: .*\)$/\1/p' "$1" | awk -F: '{ split($1, a, " "); if (a[2] > 4000) print }'; }
+[ -n "$(steps "$tmp/sel/train.log")" ] && [ "$(steps "$tmp/sel/train.log")" = "$(steps "$tmp/sel-resumed/train.log")" ] \
+  || fail "resumed run's evaluations: $(diff <(steps "$tmp/sel/train.log") <(steps "$tmp/sel-resumed/train.log"))"
 cmp -s "$tmp/sel/best.pb" "$tmp/sel-resumed/best.pb" || fail "resumed run: another best.pb"
 /usr/bin/python3 - "$tmp" "$root/scripts" <<'PY'
 import csv, json, re, sys
@@ -78,10 +86,11 @@ nominal = {}
 for r in csv.DictReader(open(f"{tmp}/sel/inference.csv")):
     nominal.setdefault(int(r["train_step"]), []).append(float(r["return"]))
 nominal = {s: sum(v) / len(v) for s, v in nominal.items()}
-best = max(worst, key=lambda s: (worst[s], -s))    # the first of equal scores is kept
 m = dqn_checkpoint.load(f"{tmp}/sel/best.pb").message
-assert m.train_step == best, (m.train_step, best, worst)
-assert abs(m.selection_score - worst[best]) < 5e-5, (m.selection_score, worst[best])
+best = m.train_step                                   # the log rounds to 4 digits: ties within them
+assert worst[best] == max(worst.values()), (best, worst)
+assert all(worst[s] < worst[best] for s in worst if s < best), f"an earlier evaluation was as good: {worst}"
+assert abs(m.selection_score - worst[best]) <= 5e-5, (m.selection_score, worst[best])
 assert abs(m.score - nominal[best]) < 1e-9, (m.score, nominal[best])
 rows = list(csv.DictReader(open(f"{tmp}/sel/selection/robustness.csv")))
 assert abs(min(float(r["score"]) for r in rows) - m.selection_score) < 1e-6, "report is best.pb's"
@@ -95,7 +104,16 @@ PY
 set +e
 "$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel" --set 'eval.selection={factor: [0.8]}' 2> "$tmp/err4"; rc4=$?
 set -e
-[ $rc4 -eq 2 ] && grep -q "eval.selection.factor" "$tmp/err4" || fail "bad selection key: rc $rc4, $(cat "$tmp/err4")"
+[ $rc4 -eq 2 ] && grep -q "eval.selection.factor" "$tmp/err4" && grep -q "command line" "$tmp/err4" \
+  || fail "bad selection key: rc $rc4, $(cat "$tmp/err4")"
+# A plant the twin cannot be is refused before training, naming it; so is a selection of no plant.
+set +e
+"$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel2" --set 'eval.selection={parameters: [omega], factors: [0.5], action_delay_s: [5], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' 2> "$tmp/err6"; rc6=$?
+"$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel3" --set 'eval.selection={parameters: [], action_delay_s: [], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' 2> "$tmp/err7"; rc7=$?
+set -e
+[ $rc6 -eq 2 ] && grep -q "eval.selection" "$tmp/err6" && grep -q "delay 5000 ms" "$tmp/err6" && [ ! -e "$tmp/bad-sel2/last.pb" ] \
+  || fail "invalid selection plant: rc $rc6, $(cat "$tmp/err6")"
+[ $rc7 -eq 2 ] && grep -q "no plant besides" "$tmp/err7" || fail "empty selection: rc $rc7, $(cat "$tmp/err7")"
 
 # The report script: combined table and figure.
 /usr/bin/python3 "$root/scripts/plot_robustness.py" --run plain="$tmp/plain/rob" --run randomised="$tmp/rand/rob" \

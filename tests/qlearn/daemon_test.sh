@@ -50,4 +50,11 @@ for k, (ret, n) in enumerate(zip(ev["returns"], ev["lengths"])):
     assert abs(sum(float(r["reward"]) for r in ep) / 800 - ret) < 1e-12, (k, ret)
     assert {float(r["voltage"]) for r in ep[1:]} <= {-8.47, 0.0, 8.47}
 PY
+
+# A table trained on drawn plants (in-process only) is evaluated on the daemon's one plant.
+"$qlearn" train --config "$root/config/qlearning-10bins.yaml" --run-dir "$tmp/rand" "${sets[@]}" \
+  --set 'model.randomize.factor=[0.8,1.2]' > /dev/null 2>&1 || lli_fail "randomised local train"
+"$qlearn" eval --checkpoint "$tmp/rand/checkpoint.bin" --env "$endpoint" > "$tmp/rand-eval.json" \
+  || lli_fail "eval of a randomised table through the daemon"
+grep -q '"score"' "$tmp/rand-eval.json" || lli_fail "randomised eval printed no score"
 echo "daemon ok"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <thread>
 
 #include "pendulum/base/model_config.hpp"
@@ -127,8 +128,15 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
       eval.fail("selection", "changes the plant, so it needs the in-process twin (env.endpoint: local), not '" +
                                  rc.env.endpoint + "'");
     rc.selection = experiment::read_robustness_grid(eval.child("selection"));
+    if (rc.selection->cases().size() < 2)
+      eval.fail("selection", "lists no plant besides the configured one (every group is [])");
   }
   rc.eval = experiment::read_eval_protocol(eval, {.per_decade = false, .target = true});
+  if (rc.selection) try {
+      experiment::check_cases(rc.selection->cases(), rc.env, rc.eval);
+    } catch (const std::invalid_argument& e) {
+      eval.fail("selection", e.what());
+    }
   rc.dqn = read_dqn(top.child("dqn"));
   top.finish();
   rc.yaml = YAML::Dump(root);

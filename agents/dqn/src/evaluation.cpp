@@ -75,14 +75,15 @@ experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env
       h, env.plant().dt());
 }
 
-std::vector<experiment::CaseResult> evaluate_policy_on_grid(const nn::Mlp& net, const experiment::RobustnessGrid& grid,
-                                                            const env::EnvironmentSpec& nominal,
-                                                            const experiment::EvalProtocol& protocol) {
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net,
+                                                             const std::vector<experiment::PlantCase>& cases,
+                                                             const env::EnvironmentSpec& nominal,
+                                                             const experiment::EvalProtocol& protocol) {
   nn::Vector a, b;
-  ObservationHistory history(ObservationHistory::of_network(net, "evaluate_policy_on_grid"));
+  ObservationHistory history(ObservationHistory::of_network(net, "evaluate_policy_on_cases"));
   bool fresh = true;  // the next observation is an episode's first
-  return experiment::evaluate_grid(
-      grid, nominal, protocol,
+  return experiment::evaluate_cases(
+      cases, nominal, protocol,
       [&](const sim::Observation& o) {
         const float* obs = fresh ? history.reset(o) : history.push(o);
         fresh = false;

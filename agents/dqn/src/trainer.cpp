@@ -1,9 +1,11 @@
 #include "pendulum/dqn/trainer.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "pendulum/base/config.hpp"
@@ -26,6 +28,13 @@ std::string format_duration(double s) {
   return t >= 60 ? fmt::format("{}m{:02d}s", t / 60, t % 60) : fmt::format("{}s", t);
 }
 
+// eval.selection of a configuration as text ("" when it has none), to compare a resume's with the run's.
+std::string selection_yaml(const std::string& config_yaml) {
+  const YAML::Node root = YAML::Load(config_yaml);
+  if (!root.IsMap() || !root["eval"] || !root["eval"].IsMap() || !root["eval"]["selection"]) return "";
+  return YAML::Dump(root["eval"]["selection"]);
+}
+
 }  // namespace
 
 TrainResult train(const TrainOptions& opt) {
@@ -45,6 +54,12 @@ TrainResult train(const TrainOptions& opt) {
     const v1::DqnCheckpoint ck = read_checkpoint(last_pb);
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
     restore(state, ck, last_pb.string());
+    // best.pb is chosen by one criterion over the whole run.
+    if (selection_yaml(ck.config_yaml()) != selection_yaml(rc.yaml))
+      throw base::ConfigError(opt.run_dir.string() +
+                              ": eval.selection differs from the run's (added, removed or changed): best.pb is "
+                              "chosen by one criterion for the whole run; resume without changing it, or start a "
+                              "new run");
     // All steps done but no summary.json (stopped or killed between the last checkpoint and the
     // summary): the resume below only writes the summary.
     if (dqn.done() && fs::exists(opt.run_dir / "summary.json"))
@@ -124,14 +139,22 @@ TrainResult train(const TrainOptions& opt) {
     k.last_score = r.score;
     std::string selection_note;
     if (rc.selection) {
-      const auto plants = evaluate_policy_on_grid(state.learner.online(), *rc.selection, rc.env, rc.eval);
-      const auto worst = std::min_element(plants.begin(), plants.end(), [](const auto& a, const auto& b) {
-        return a.result.score < b.result.score;
-      });
-      selection_note = fmt::format(", worst of {} selection plants {:.4f} ({})", plants.size(),
-                                   worst->result.score, worst->plant.name);
-      if (worst->result.score > k.best_selection_score) {
-        k.best_selection_score = worst->result.score;
+      // The configured plant's evaluation is the grid's first case (same plant, same noise stream).
+      const auto& cases = rc.selection->cases();
+      std::vector<experiment::CaseResult> plants{experiment::case_result(cases.front(), r, rc.task.episode_steps)};
+      for (auto& c : evaluate_policy_on_cases(state.learner.online(), {cases.begin() + 1, cases.end()}, rc.env,
+                                              rc.eval))
+        plants.push_back(std::move(c));
+      // A NaN score is the worst.
+      const auto score = [](const experiment::CaseResult& c) {
+        return std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
+      };
+      const auto worst = std::min_element(plants.begin(), plants.end(),
+                                          [&](const auto& a, const auto& b) { return score(a) < score(b); });
+      selection_note = fmt::format(", worst of {} selection plants {:.4f} ({})", plants.size(), score(*worst),
+                                   worst->plant.name);
+      if (score(*worst) > k.best_selection_score) {
+        k.best_selection_score = score(*worst);
         k.best_score = k.last_score;
         k.best_step = due_step;
         v1::DqnCheckpoint ck = network_checkpoint("best", k.best_score);
@@ -150,7 +173,7 @@ TrainResult train(const TrainOptions& opt) {
       k.first_target_wall_s = wall();
     }
     if (rc.selection)
-      log.line(wall(), fmt::format("step {}: score {:.4f}{} (best.pb: step {}, worst {:.4f})", due_step,
+      log.line(wall(), fmt::format("step {}: score {:.4f}{}; best.pb: step {}, worst {:.4f}", due_step,
                                    k.last_score, selection_note, k.best_step, k.best_selection_score));
     else
       log.line(wall(), fmt::format("step {}: score {:.4f} (best {:.4f} at {})", due_step, k.last_score,

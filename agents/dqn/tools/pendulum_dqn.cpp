@@ -48,6 +48,7 @@ dqn::RunConfig config_of_checkpoint(const v1::DqnCheckpoint& ck, const fs::path&
   try {
     auto root = base::load_config(tmp, common.overrides);
     fs::remove(tmp);
+    experiment::drop_training_only_keys(root);
     if (!common.env.empty()) root["env"]["endpoint"] = common.env;
     return dqn::read_run_config(root, ck_path.string() + " (embedded configuration)");
   } catch (...) {
@@ -139,7 +140,7 @@ int cmd_robustness(const std::string& checkpoint, const std::string& config, con
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   dqn::observation_history(ck, net, checkpoint);  // the layout and the network agree
   const auto results =
-      dqn::evaluate_policy_on_grid(net, experiment::load_robustness_grid(grid), rc.env, rc.eval);
+      dqn::evaluate_policy_on_cases(net, experiment::load_robustness_grid(grid).cases(), rc.env, rc.eval);
   if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
   experiment::write_robustness_report(out, results, label);
   fmt::print("{}", experiment::robustness_markdown(results, label));

@@ -91,42 +91,71 @@ std::vector<PlantCase> RobustnessGrid::cases() const {
   return out;
 }
 
-std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
-                                      const EvalProtocol& protocol, const Policy& policy,
-                                      const std::function<void()>& begin_episode) {
+std::pair<env::EnvironmentSpec, EvalProtocol> case_plant(const PlantCase& c, const env::EnvironmentSpec& nominal,
+                                                         const EvalProtocol& protocol) {
   if (!nominal.in_process())
-    throw std::invalid_argument("the robustness grid changes the plant, so it runs on the in-process twin "
-                                "only (env.endpoint: local), not on '" + nominal.endpoint + "'");
-  std::vector<CaseResult> out;
-  for (const PlantCase& c : grid.cases()) {
-    env::EnvironmentSpec spec = nominal;
-    spec.randomize = {};
-    spec.seed = env::derive_seed(nominal.seed, env::kEvaluationRole, 0);  // as the agents' evaluations
-    EvalProtocol p = protocol;
-    if (c.factor)
-      sim::set_parameter(spec.parameters, c.factor->first,
-                         c.factor->second * sim::get_parameter(nominal.parameters, c.factor->first));
-    if (c.action_delay_s) spec.action_delay_s = *c.action_delay_s;
-    if (c.sigma_theta) spec.task.measurement_noise_sigma_theta = *c.sigma_theta;
-    if (c.theta0_deg) {
-      p.explicit_theta0.clear();
-      p.theta0_first_deg = c.theta0_deg->first;
-      p.theta0_last_deg = c.theta0_deg->second;
+    // The caller's configuration, not a runtime failure (exit 2).
+    throw base::ConfigError("the robustness grid changes the plant, so it runs on the in-process twin only "
+                            "(env.endpoint: local), not on '" + nominal.endpoint + "'");
+  env::EnvironmentSpec spec = nominal;
+  spec.randomize = {};
+  spec.seed = env::derive_seed(nominal.seed, env::kEvaluationRole, 0);  // as the agents' evaluations
+  EvalProtocol p = protocol;
+  if (c.factor)
+    sim::set_parameter(spec.parameters, c.factor->first,
+                       c.factor->second * sim::get_parameter(nominal.parameters, c.factor->first));
+  if (c.action_delay_s) spec.action_delay_s = *c.action_delay_s;
+  if (c.sigma_theta) spec.task.measurement_noise_sigma_theta = *c.sigma_theta;
+  if (c.theta0_deg) {
+    p.explicit_theta0.clear();
+    p.theta0_first_deg = c.theta0_deg->first;
+    p.theta0_last_deg = c.theta0_deg->second;
+  }
+  if (c.start_x) p.start_x = *c.start_x;
+  return {spec, p};
+}
+
+void check_cases(const std::vector<PlantCase>& cases, const env::EnvironmentSpec& nominal,
+                 const EvalProtocol& protocol) {
+  for (const PlantCase& c : cases) {
+    try {
+      const auto [spec, p] = case_plant(c, nominal, protocol);
+      sim::validate(spec.parameters);
+      env::make_environment(spec);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(fmt::format("plant '{}': {}", c.name, e.what()));
     }
-    if (c.start_x) p.start_x = *c.start_x;
+  }
+}
+
+CaseResult case_result(const PlantCase& c, EvalResult result, int episode_steps) {
+  CaseResult r{c, std::move(result), 0.0, 0};
+  r.min_return = r.result.episodes.empty() ? NAN : r.result.episodes.front().normalised_return;
+  for (const auto& e : r.result.episodes) {
+    r.min_return = std::min(r.min_return, e.normalised_return);
+    if (e.length < episode_steps) ++r.short_episodes;
+  }
+  return r;
+}
+
+std::vector<CaseResult> evaluate_cases(const std::vector<PlantCase>& cases, const env::EnvironmentSpec& nominal,
+                                       const EvalProtocol& protocol, const Policy& policy,
+                                       const std::function<void()>& begin_episode) {
+  std::vector<CaseResult> out;
+  for (const PlantCase& c : cases) {
+    const auto [spec, p] = case_plant(c, nominal, protocol);
     sim::validate(spec.parameters);
     auto env = env::make_environment(spec);
     EvalHooks hooks;
     hooks.begin_episode = begin_episode;
-    CaseResult r{c, evaluate(*env, p, spec.task.episode_steps, policy, hooks), 0.0, 0};
-    r.min_return = r.result.episodes.empty() ? NAN : r.result.episodes.front().normalised_return;
-    for (const auto& e : r.result.episodes) {
-      r.min_return = std::min(r.min_return, e.normalised_return);
-      if (e.length < spec.task.episode_steps) ++r.short_episodes;
-    }
-    out.push_back(std::move(r));
+    out.push_back(case_result(c, evaluate(*env, p, spec.task.episode_steps, policy, hooks), spec.task.episode_steps));
   }
   return out;
+}
+
+void drop_training_only_keys(YAML::Node& root) {
+  if (root["model"] && root["model"].IsMap()) root["model"].remove("randomize");
+  if (root["eval"] && root["eval"].IsMap()) root["eval"].remove("selection");
 }
 
 std::string robustness_csv(const std::vector<CaseResult>& results) {

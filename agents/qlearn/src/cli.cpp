@@ -260,7 +260,9 @@ Agent agent_of_checkpoint(const EvalArgs& a, const char* program) {
   const std::string source = a.config.empty() ? a.checkpoint + " (its configuration)" : a.config;
   RunConfig cfg;
   try {
-    cfg = read_run_config(base::load_config(config_file, with_env_override(a.sets, a.env)), source);
+    YAML::Node root = base::load_config(config_file, with_env_override(a.sets, a.env));
+    if (!temporary.empty()) experiment::drop_training_only_keys(root);
+    cfg = read_run_config(root, source);
   } catch (const base::ConfigError& e) {
     std::string m = e.what();
     if (!temporary.empty() && m.rfind(temporary.string(), 0) == 0) m = source + m.substr(temporary.string().size());

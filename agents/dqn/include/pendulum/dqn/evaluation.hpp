@@ -59,9 +59,10 @@ experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks = {});
 
-// The same greedy policy on every plant of `grid` around `nominal` (experiment::evaluate_grid).
-std::vector<experiment::CaseResult> evaluate_policy_on_grid(const nn::Mlp& net, const experiment::RobustnessGrid& grid,
-                                                            const env::EnvironmentSpec& nominal,
-                                                            const experiment::EvalProtocol& protocol);
+// The same greedy policy on each plant of `cases` around `nominal` (experiment::evaluate_cases).
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net,
+                                                             const std::vector<experiment::PlantCase>& cases,
+                                                             const env::EnvironmentSpec& nominal,
+                                                             const experiment::EvalProtocol& protocol);
 
 }  // namespace pendulum::dqn

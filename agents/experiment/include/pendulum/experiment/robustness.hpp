@@ -52,13 +52,33 @@ struct CaseResult {
 
 using Policy = std::function<int(const sim::Observation&)>;
 
-// Every case of `grid` with `policy`: the configured plant `nominal` changed as the case says,
-// the protocol's episodes, each case on a fresh twin seeded as the agents' evaluations are. Only
-// in-process twins (a daemon's plant cannot be changed from here); throws otherwise.
+// The plant and protocol of one case: `nominal` (an in-process twin, not randomised, seeded as the
+// agents' evaluations are) and `protocol` changed as the case says.
+std::pair<env::EnvironmentSpec, EvalProtocol> case_plant(const PlantCase& c, const env::EnvironmentSpec& nominal,
+                                                         const EvalProtocol& protocol);
+// Builds every case's plant once: throws std::invalid_argument naming the case whose plant is
+// invalid (e.g. a factor that makes a parameter non-physical, a delay the twin cannot hold).
+void check_cases(const std::vector<PlantCase>& cases, const env::EnvironmentSpec& nominal,
+                 const EvalProtocol& protocol);
+// A case's result from its evaluation (min_return, short_episodes).
+CaseResult case_result(const PlantCase& c, EvalResult result, int episode_steps);
+
+// Every case with `policy`: the protocol's episodes, each case on a fresh twin (case_plant). Only
+// in-process twins (a daemon's plant cannot be changed from here); throws base::ConfigError otherwise.
 // `begin_episode` (if set) runs before every episode (a policy with memory resets it).
-std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
-                                      const EvalProtocol& protocol, const Policy& policy,
-                                      const std::function<void()>& begin_episode = {});
+std::vector<CaseResult> evaluate_cases(const std::vector<PlantCase>& cases, const env::EnvironmentSpec& nominal,
+                                       const EvalProtocol& protocol, const Policy& policy,
+                                       const std::function<void()>& begin_episode = {});
+inline std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const env::EnvironmentSpec& nominal,
+                                             const EvalProtocol& protocol, const Policy& policy,
+                                             const std::function<void()>& begin_episode = {}) {
+  return evaluate_cases(grid.cases(), nominal, protocol, policy, begin_episode);
+}
+
+// A checkpoint's embedded configuration, for using its policy (eval, run, robustness): without the
+// keys only training reads (model.randomize, eval.selection), so that a policy trained on drawn
+// plants runs on one plant, a daemon's included.
+void drop_training_only_keys(YAML::Node& root);
 
 // robustness.csv (group,plant,score,min_return,short_episodes,episodes) and a Markdown table.
 std::string robustness_csv(const std::vector<CaseResult>& results);
