@@ -35,6 +35,32 @@ std::string selection_yaml(const std::string& config_yaml) {
   return YAML::Dump(root["eval"]["selection"]);
 }
 
+// eval.selection: the network on every selection plant, the configured plant's evaluation
+// `nominal` reused as the first (same plant, same noise stream), and the worst of them (a NaN
+// score counts as the worst).
+struct Selection {
+  std::vector<experiment::CaseResult> plants;
+  double worst = -std::numeric_limits<double>::infinity();
+  std::string worst_plant;
+};
+
+Selection score_selection(const nn::Mlp& net, const RunConfig& rc, const experiment::EvalResult& nominal) {
+  const auto& cases = rc.selection->cases();
+  Selection s;
+  s.plants.push_back(experiment::case_result(cases.front(), nominal, rc.task.episode_steps));
+  for (auto& c : evaluate_policy_on_cases(net, {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
+    s.plants.push_back(std::move(c));
+  s.worst = std::numeric_limits<double>::infinity();
+  for (const auto& c : s.plants) {
+    const double score = std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
+    if (score < s.worst) {
+      s.worst = score;
+      s.worst_plant = c.plant.name;
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 TrainResult train(const TrainOptions& opt) {
@@ -139,28 +165,17 @@ TrainResult train(const TrainOptions& opt) {
     k.last_score = r.score;
     std::string selection_note;
     if (rc.selection) {
-      // The configured plant's evaluation is the grid's first case (same plant, same noise stream).
-      const auto& cases = rc.selection->cases();
-      std::vector<experiment::CaseResult> plants{experiment::case_result(cases.front(), r, rc.task.episode_steps)};
-      for (auto& c : evaluate_policy_on_cases(state.learner.online(), {cases.begin() + 1, cases.end()}, rc.env,
-                                              rc.eval))
-        plants.push_back(std::move(c));
-      // A NaN score is the worst.
-      const auto score = [](const experiment::CaseResult& c) {
-        return std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
-      };
-      const auto worst = std::min_element(plants.begin(), plants.end(),
-                                          [&](const auto& a, const auto& b) { return score(a) < score(b); });
-      selection_note = fmt::format(", worst of {} selection plants {:.4f} ({})", plants.size(), score(*worst),
-                                   worst->plant.name);
-      if (score(*worst) > k.best_selection_score) {
-        k.best_selection_score = score(*worst);
+      const Selection sel = score_selection(state.learner.online(), rc, r);
+      selection_note = fmt::format(", worst of {} selection plants {:.4f} ({})", sel.plants.size(), sel.worst,
+                                   sel.worst_plant);
+      if (sel.worst > k.best_selection_score) {
+        k.best_selection_score = sel.worst;
         k.best_score = k.last_score;
         k.best_step = due_step;
         v1::DqnCheckpoint ck = network_checkpoint("best", k.best_score);
         ck.set_selection_score(k.best_selection_score);
         write_checkpoint(folder->file("best.pb"), ck);
-        experiment::write_robustness_report(folder->file("selection"), plants,
+        experiment::write_robustness_report(folder->file("selection"), sel.plants,
                                             fmt::format("best.pb (step {}) on eval.selection", due_step));
       }
     } else if (k.last_score > k.best_score) {
