@@ -106,6 +106,17 @@ set +e
 set -e
 [ $rc4 -eq 2 ] && grep -q "eval.selection.factor" "$tmp/err4" && grep -q "command line" "$tmp/err4" \
   || fail "bad selection key: rc $rc4, $(cat "$tmp/err4")"
+# The selection as a grid file: its plants, and the run's configuration holds them.
+"$dqn" train --config "$tiny" --run-dir "$tmp/sel-file" --set dqn.total_timesteps=2000 --set "eval.selection=$tmp/grid.yaml" \
+  > /dev/null 2>&1 || fail "selection from a grid file"
+[ "$(cut -d, -f2 "$tmp/sel-file/selection/robustness.csv" | tail -n +2 | tr '\n' ';')" = "nominal;omega x0.9;delay 10 ms;theta0 30..-30 deg;" ] \
+  || fail "selection file's plants: $(cut -d, -f2 "$tmp/sel-file/selection/robustness.csv" | tr '\n' ';')"
+/usr/bin/python3 -c 'import sys, yaml; g = yaml.safe_load(open(sys.argv[1]))["eval"]["selection"]; assert g["parameters"] == ["omega"] and g["factors"] == [0.9], g' \
+  "$tmp/sel-file/config.yaml" || fail "config.yaml does not hold the selection's plants"
+set +e
+"$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel4" --set "eval.selection=$tmp/bad.yaml" 2> "$tmp/err8"; rc8=$?
+set -e
+[ $rc8 -eq 2 ] && grep -q "bad.yaml" "$tmp/err8" && grep -q "factor" "$tmp/err8" || fail "bad selection file: rc $rc8, $(cat "$tmp/err8")"
 # A plant the twin cannot be is refused before training, naming it; so is a selection of no plant.
 set +e
 "$dqn" train --config "$tiny" --run-dir "$tmp/bad-sel2" --set 'eval.selection={parameters: [omega], factors: [0.5], action_delay_s: [5], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' 2> "$tmp/err6"; rc6=$?

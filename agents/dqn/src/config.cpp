@@ -127,7 +127,17 @@ RunConfig read_run_config(const YAML::Node& root, const std::string& source) {
     if (!rc.env.in_process())
       eval.fail("selection", "changes the plant, so it needs the in-process twin (env.endpoint: local), not '" +
                                  rc.env.endpoint + "'");
-    rc.selection = experiment::read_robustness_grid(eval.child("selection"));
+    if (const YAML::Node node = eval.raw("selection"); node.IsScalar()) {
+      // A grid file (a `robustness --grid` YAML; relative to the current folder). The configuration
+      // as used holds its plants, so that the run folder says what best.pb was chosen on.
+      const auto file = node.as<std::string>();
+      if (file.empty()) eval.fail("selection", "is a grid (a mapping) or a grid file's path, not ''");
+      rc.selection = experiment::load_robustness_grid(file);
+      YAML::Node shared = root;  // a handle on the same document (rc.yaml is dumped from it below)
+      shared["eval"]["selection"] = base::load_config(file);
+    } else {
+      rc.selection = experiment::read_robustness_grid(eval.child("selection"));
+    }
     if (rc.selection->cases().size() < 2)
       eval.fail("selection", "lists no plant besides the configured one (every group is [])");
   }

@@ -112,6 +112,37 @@ for n in paper-rand-noise175-hist4 fast-rand-hist4-randreset fast-rand-noise175-
 done
 cp "$runs/paper-noise175-hist4/best.pb" "$out/paper-noise175-hist4/best.pb"
 
+# Fourth round (README.md): the last 16 observations as input (0.8 s), and best.pb chosen during
+# training by its worst score on the validation plants (eval.selection = validation-grid.yaml).
+sel="eval.selection={factors: [0.85, 1.15], action_delay_s: [0.0075, 0.0175], measurement_noise_sigma_theta: [0.005, 0.0125], theta0_deg: [[20, 5], [-5, -20]], start_x: [-0.05, 0.05]}"
+omega20=(--config config/dqn-fast.yaml --set dqn.total_timesteps=300000 --set dqn.threads=1
+  --set 'model.randomize.omega=[0.8,1.2]' --set dqn.observation_history=16)
+rand16=(--config config/dqn-randomized.yaml --set dqn.threads=1 --set dqn.observation_history=16)
+train fast-omega20-hist16 "${omega20[@]}"
+train fast-omega20-hist16-s2 "${omega20[@]}" --set seed=2
+train fast-omega30-hist16 "${omega20[@]}" --set 'model.randomize.omega=[0.7,1.3]'
+train fast-rand-hist16 "${rand16[@]}" --set dqn.total_timesteps=300000
+for s in 1 2 3 4; do train fast-omega20-hist16-sel$([ $s = 1 ] || echo -s$s) "${omega20[@]}" --set seed=$s --set "$sel"; done
+train fast-rand-hist16-sel "${rand16[@]}" --set dqn.total_timesteps=300000 --set "$sel"
+train fast-rand-hist16-sel-s2 "${rand16[@]}" --set dqn.total_timesteps=300000 --set seed=2 --set "$sel"
+train fast-rand-hist16-sel-ddqn "${rand16[@]}" --set dqn.total_timesteps=300000 --set dqn.double_dqn=true --set "$sel"
+train fast-rand-hist16-sel-600k "${rand16[@]}" --set dqn.total_timesteps=600000 --set "$sel"
+train fast-rand-hist16-sel-600k-s2 "${rand16[@]}" --set dqn.total_timesteps=600000 --set seed=2 --set "$sel"
+train fast-rand-omega25-hist16-sel-600k "${rand16[@]}" --set dqn.total_timesteps=600000 \
+  --set 'model.randomize.omega=[0.75,1.25]' --set "$sel"
+# A margin: trained (and chosen) with the track ending at 0.30 m, scored on the 0.36 m track.
+train fast-rand-hist16-sel-xmax30 "${rand16[@]}" --set dqn.total_timesteps=300000 --set task.x_max=0.30 --set "$sel"
+train fast-omega20-hist16-sel-xmax30 "${omega20[@]}" --set task.x_max=0.30 --set "$sel"
+for n in fast-omega20-hist16 fast-omega20-hist16-s2 fast-omega30-hist16 fast-rand-hist16 fast-omega20-hist16-sel \
+    fast-omega20-hist16-sel-s2 fast-omega20-hist16-sel-s3 fast-omega20-hist16-sel-s4 fast-rand-hist16-sel \
+    fast-rand-hist16-sel-s2 fast-rand-hist16-sel-ddqn fast-rand-hist16-sel-600k fast-rand-hist16-sel-600k-s2 \
+    fast-rand-omega25-hist16-sel-600k; do
+  grid $n --set task.measurement_noise_sigma_theta=0
+done
+for n in fast-rand-hist16-sel-xmax30 fast-omega20-hist16-sel-xmax30; do
+  grid $n --set task.measurement_noise_sigma_theta=0 --set task.x_max=0.36
+done
+
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
   --run "randomised (300k)=$runs/fast-randomized-300k/robustness" \

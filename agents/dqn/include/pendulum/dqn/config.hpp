@@ -62,7 +62,8 @@ struct RunConfig {
   sim::TaskConfig task{};
   env::EnvironmentSpec env{};  // endpoint, action_noise_percent, timeout_ms (+ model, task, seed)
   EvalConfig eval{};
-  // eval.selection (keys as in a `robustness --grid` file): at every evaluation the network is also
+  // eval.selection (keys as in a `robustness --grid` file, or that file's path, whose plants the
+  // configuration as used then holds): at every evaluation the network is also
   // scored on these plants, and best.pb is the network with the best worst score over them (the
   // configured plant included) instead of the best score on the configured plant. Unset: off.
   std::optional<experiment::RobustnessGrid> selection;
