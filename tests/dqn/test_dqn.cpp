@@ -307,7 +307,7 @@ TEST_CASE("dqn: bad configurations are refused naming the file and the key") {
   CHECK_THAT(error_of({"model.U=-3"}), Catch::Contains("U"));
   CHECK_THAT(error_of({"surprise=1"}), Catch::Contains("surprise"));
   CHECK_THAT(error_of({"dqn.observation_history=0"}), Catch::Contains("dqn.observation_history"));
-  CHECK_THAT(error_of({"dqn.observation_history=17"}), Catch::Contains("dqn.observation_history"));
+  CHECK_THAT(error_of({"dqn.observation_history=65"}), Catch::Contains("dqn.observation_history"));
   CHECK(error_of({}) == "accepted");
   // The paper's file reads as the paper's numbers.
   const auto paper = dqn::read_run_config(

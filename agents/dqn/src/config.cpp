@@ -50,7 +50,7 @@ DqnConfig read_dqn(ConfigMap m) {
   for (int s : c.net_arch)
     if (s <= 0 || s > 4096) m.fail("net_arch", "sizes must be in 1..4096");
   c.observation_history = m.get<int>("observation_history", c.observation_history);
-  if (c.observation_history < 1 || c.observation_history > 16) m.fail("observation_history", "must be in 1..16");
+  if (c.observation_history < 1 || c.observation_history > 64) m.fail("observation_history", "must be in 1..64");
   try {
     c.init = nn::parse_init(m.get<std::string>("init", "pytorch"));
   } catch (const std::invalid_argument& e) {
