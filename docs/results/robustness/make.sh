@@ -76,6 +76,7 @@ grid() {  # name, then robustness arguments (the runs trained with noise are sco
   mkdir -p "$out/$n"
   cp "$runs/$n/config.yaml" "$runs/$n/robustness/robustness.csv" "$out/$n/"
   if [ -f "$runs/$n/summary.json" ]; then cp "$runs/$n/summary.json" "$out/$n/"; fi
+  if [ -f "$runs/$n/selection/robustness.csv" ]; then cp "$runs/$n/selection/robustness.csv" "$out/$n/selection.csv"; fi
 }
 for n in fast-nominal fast-randomized fast-randomized-300k fast-randomized-300k-s2 fast-randomized30-300k paper-nominal \
     paper-randomized fast-omega08-fixed fast-rand-omega35-300k fast-rand-omega35-hist4-300k fast-rand-omega30-hist4-300k; do
@@ -130,18 +131,41 @@ train fast-rand-hist16-sel-600k "${rand16[@]}" --set dqn.total_timesteps=600000 
 train fast-rand-hist16-sel-600k-s2 "${rand16[@]}" --set dqn.total_timesteps=600000 --set seed=2 --set "$sel"
 train fast-rand-omega25-hist16-sel-600k "${rand16[@]}" --set dqn.total_timesteps=600000 \
   --set 'model.randomize.omega=[0.75,1.25]' --set "$sel"
+# The paper preset with history 16, stopped at 85 000 steps (it had not learned; not scored).
+for n in paper-omega20-hist16 paper-noise175-omega20-hist16; do
+  noise=(); [ $n = paper-omega20-hist16 ] || noise=(--set task.measurement_noise_sigma_theta=0.0175)
+  [ -f "$runs/$n/last.pb" ] || nice -n 10 "$dqn" train --run-dir "$runs/$n" --config config/dqn-paper.yaml \
+    --set dqn.threads=1 --set 'model.randomize.omega=[0.8,1.2]' --set dqn.observation_history=16 "${noise[@]}" \
+    --stop-after-steps 85001
+done
+train fast-rand-hist16-sel-600k-eps05 "${rand16[@]}" --set dqn.total_timesteps=600000 \
+  --set dqn.exploration_final_eps=0.05 --set dqn.exploration_fraction=0.5 --set "$sel"
+train fast-rand-hist32-sel-600k "${rand16[@]}" --set dqn.observation_history=32 --set dqn.total_timesteps=600000 --set "$sel"
+train fast-rand-hist32-sel-600k-s2 "${rand16[@]}" --set dqn.observation_history=32 --set dqn.total_timesteps=600000 \
+  --set seed=2 --set "$sel"
+train fast-rand-hist16-sel-net256 "${rand16[@]}" --set dqn.total_timesteps=300000 --set 'dqn.net_arch=[256,256]' --set "$sel"
+train fast-rand-hist16-sel-net256-s2 "${rand16[@]}" --set dqn.total_timesteps=300000 --set 'dqn.net_arch=[256,256]' \
+  --set seed=2 --set "$sel"
+# The 300 000-step run continued to 600 000 (constant epsilon: the same as a 600 000-step run).
+if [ ! -f "$runs/fast-rand-hist16-sel-net256-600k/summary.json" ]; then
+  [ -d "$runs/fast-rand-hist16-sel-net256-600k" ] || cp -r "$runs/fast-rand-hist16-sel-net256" "$runs/fast-rand-hist16-sel-net256-600k"
+  nice -n 10 "$dqn" train --resume "$runs/fast-rand-hist16-sel-net256-600k" --set dqn.total_timesteps=600000
+fi
 # A margin: trained (and chosen) with the track ending at 0.30 m, scored on the 0.36 m track.
 train fast-rand-hist16-sel-xmax30 "${rand16[@]}" --set dqn.total_timesteps=300000 --set task.x_max=0.30 --set "$sel"
 train fast-omega20-hist16-sel-xmax30 "${omega20[@]}" --set task.x_max=0.30 --set "$sel"
 for n in fast-omega20-hist16 fast-omega20-hist16-s2 fast-omega30-hist16 fast-rand-hist16 fast-omega20-hist16-sel \
     fast-omega20-hist16-sel-s2 fast-omega20-hist16-sel-s3 fast-omega20-hist16-sel-s4 fast-rand-hist16-sel \
     fast-rand-hist16-sel-s2 fast-rand-hist16-sel-ddqn fast-rand-hist16-sel-600k fast-rand-hist16-sel-600k-s2 \
-    fast-rand-omega25-hist16-sel-600k; do
+    fast-rand-omega25-hist16-sel-600k fast-rand-hist16-sel-600k-eps05 fast-rand-hist32-sel-600k \
+    fast-rand-hist32-sel-600k-s2 fast-rand-hist16-sel-net256 fast-rand-hist16-sel-net256-s2 \
+    fast-rand-hist16-sel-net256-600k; do
   grid $n --set task.measurement_noise_sigma_theta=0
 done
 for n in fast-rand-hist16-sel-xmax30 fast-omega20-hist16-sel-xmax30; do
   grid $n --set task.measurement_noise_sigma_theta=0 --set task.x_max=0.36
 done
+cp "$runs/fast-rand-hist16-sel-600k/best.pb" "$out/fast-rand-hist16-sel-600k/best.pb"
 
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
@@ -158,3 +182,10 @@ done
   --run "noise-trained, history 4 (step 75k)=$runs/fast-noise175-hist4-fixed-75k/robustness" \
   --run "noise-trained, history 4, ω ±30 %, chosen on validation=$runs/fast-noise175-omega30-hist4/robustness" \
   --out "$out/robustness.png" --table "$out/robustness.md" --csv "$out/robustness.csv" --target 0.85
+# The fourth round's best beside the nominal and earlier policies.
+/usr/bin/python3 scripts/plot_robustness.py --run "nominal (quick preset)=$out/fast-nominal" \
+  --run "nominal, paper preset=$out/paper-nominal" --run "randomised ±20 % (300k)=$out/fast-randomized-300k" \
+  --run "paper preset, σθ 17.5 mrad, history 4=$out/paper-noise175-hist4" --run "ω ±20 %, history 16=$out/fast-omega20-hist16" \
+  --run "randomised ±20 %, history 16, selection (600k)=$out/fast-rand-hist16-sel-600k" \
+  --run "randomised ±20 %, history 16, selection, 256×256=$out/fast-rand-hist16-sel-net256" \
+  --out "$out/fourth-round.png" --table "$out/fourth-round.md" --csv "$out/fourth-round.csv" --target 0.85
