@@ -168,6 +168,7 @@ for n in fast-rand-hist16-sel-xmax30 fast-omega20-hist16-sel-xmax30; do
   grid $n --set task.measurement_noise_sigma_theta=0 --set task.x_max=0.36
 done
 cp "$runs/fast-rand-hist16-sel-600k/best.pb" "$out/fast-rand-hist16-sel-600k/best.pb"
+cp "$runs/fast-rand-hist16-sel-net256/best.pb" "$out/fast-rand-hist16-sel-net256/best.pb"
 
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
