@@ -148,6 +148,10 @@ for s in 2 3 4; do
   train fast-rand-hist16-sel-net256-s$s "${rand16[@]}" --set dqn.total_timesteps=300000 --set 'dqn.net_arch=[256,256]' \
     --set seed=$s --set "$sel"
 done
+for s in 1 2; do
+  train fast-omega20-hist16-sel-net256$([ $s = 1 ] || echo -s$s) "${omega20[@]}" --set 'dqn.net_arch=[256,256]' --set seed=$s \
+    --set "$sel"
+done
 # The 300 000-step run continued to 600 000 (constant epsilon: the same as a 600 000-step run).
 if [ ! -f "$runs/fast-rand-hist16-sel-net256-600k/summary.json" ]; then
   [ -d "$runs/fast-rand-hist16-sel-net256-600k" ] || cp -r "$runs/fast-rand-hist16-sel-net256" "$runs/fast-rand-hist16-sel-net256-600k"
@@ -161,7 +165,8 @@ for n in fast-omega20-hist16 fast-omega20-hist16-s2 fast-omega30-hist16 fast-ran
     fast-rand-hist16-sel-s2 fast-rand-hist16-sel-ddqn fast-rand-hist16-sel-600k fast-rand-hist16-sel-600k-s2 \
     fast-rand-omega25-hist16-sel-600k fast-rand-hist16-sel-600k-eps05 fast-rand-hist32-sel-600k \
     fast-rand-hist32-sel-600k-s2 fast-rand-hist16-sel-net256 fast-rand-hist16-sel-net256-s2 \
-    fast-rand-hist16-sel-net256-s3 fast-rand-hist16-sel-net256-s4 fast-rand-hist16-sel-net256-600k; do
+    fast-rand-hist16-sel-net256-s3 fast-rand-hist16-sel-net256-s4 fast-rand-hist16-sel-net256-600k \
+    fast-omega20-hist16-sel-net256 fast-omega20-hist16-sel-net256-s2; do
   grid $n --set task.measurement_noise_sigma_theta=0
 done
 for n in fast-rand-hist16-sel-xmax30 fast-omega20-hist16-sel-xmax30; do
