@@ -74,9 +74,10 @@ steps() { sed -n 's/^\[ *[0-9.]* s\] \(step [0-9]*: .*\)$/\1/p' "$1" | awk -F: '
 [ -n "$(steps "$tmp/sel/train.log")" ] && [ "$(steps "$tmp/sel/train.log")" = "$(steps "$tmp/sel-resumed/train.log")" ] \
   || fail "resumed run's evaluations: $(diff <(steps "$tmp/sel/train.log") <(steps "$tmp/sel-resumed/train.log"))"
 cmp -s "$tmp/sel/best.pb" "$tmp/sel-resumed/best.pb" || fail "resumed run: another best.pb"
-/usr/bin/python3 - "$tmp" "$root/scripts" <<'PY'
+# The build's Python modules of the protocol: BUILD/python beside BUILD/bin/pendulum-dqn.
+/usr/bin/python3 - "$tmp" "$root/scripts" "$(dirname "$dqn")/../python" <<'PY'
 import csv, json, re, sys
-tmp = sys.argv[1]
+tmp, proto_dir = sys.argv[1], sys.argv[3]
 sys.path.insert(0, sys.argv[2])
 import dqn_checkpoint
 log = open(f"{tmp}/sel/train.log").read()
@@ -86,7 +87,7 @@ nominal = {}
 for r in csv.DictReader(open(f"{tmp}/sel/inference.csv")):
     nominal.setdefault(int(r["train_step"]), []).append(float(r["return"]))
 nominal = {s: sum(v) / len(v) for s, v in nominal.items()}
-m = dqn_checkpoint.load(f"{tmp}/sel/best.pb").message
+m = dqn_checkpoint.load(f"{tmp}/sel/best.pb", proto_dir).message
 best = m.train_step                                   # the log rounds to 4 digits: ties within them
 assert worst[best] == max(worst.values()), (best, worst)
 assert all(worst[s] < worst[best] for s in worst if s < best), f"an earlier evaluation was as good: {worst}"
@@ -96,7 +97,7 @@ rows = list(csv.DictReader(open(f"{tmp}/sel/selection/robustness.csv")))
 assert abs(min(float(r["score"]) for r in rows) - m.selection_score) < 1e-6, "report is best.pb's"
 s = json.load(open(f"{tmp}/sel/summary.json"))
 assert s["best_step"] == best and s["selection_plants"] == 3 and abs(s["best_selection_score"] - m.selection_score) < 1e-12, s
-plain = dqn_checkpoint.load(f"{tmp}/sel-plain/best.pb").message
+plain = dqn_checkpoint.load(f"{tmp}/sel-plain/best.pb", proto_dir).message
 assert not plain.HasField("selection_score")
 assert plain.train_step == max(nominal, key=lambda s: (nominal[s], -s)), (plain.train_step, nominal)
 print(f"selection: best.pb at step {best} (worst {worst[best]:.4f}); by the nominal score alone step {plain.train_step}")
