@@ -54,42 +54,52 @@ const float* ObservationHistory::push(const sim::Observation& o) {
   return v_.data();
 }
 
+namespace {
+
+// The greedy policy of `net` (argmax over its Q-values) on the last k observations it was given;
+// begin_episode() before each episode, so that its first observation fills the history.
+class GreedyPolicy {
+ public:
+  GreedyPolicy(const nn::Mlp& net, const std::string& source)
+      : net_(net), history_(ObservationHistory::of_network(net, source)) {}
+  int operator()(const sim::Observation& o) {
+    const float* obs = fresh_ ? history_.reset(o) : history_.push(o);
+    fresh_ = false;
+    return nn::argmax_action(net_, obs, a_, b_);
+  }
+  void begin_episode() { fresh_ = true; }
+
+ private:
+  const nn::Mlp& net_;
+  ObservationHistory history_;
+  nn::Vector a_, b_;
+  bool fresh_ = true;
+};
+
+}  // namespace
+
 experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks) {
-  nn::Vector a, b;
-  ObservationHistory history(ObservationHistory::of_network(net, "evaluate_policy"));
-  bool fresh = true;  // the next observation is an episode's first
+  GreedyPolicy policy(net, "evaluate_policy");
   experiment::EvalHooks h = hooks;
   h.begin_episode = [&] {
-    fresh = true;
+    policy.begin_episode();
     if (hooks.begin_episode) hooks.begin_episode();
   };
   return experiment::evaluate(
-      env, protocol, env.task().episode_steps,
-      [&](const sim::Observation& o) {
-        const float* obs = fresh ? history.reset(o) : history.push(o);
-        fresh = false;
-        return nn::argmax_action(net, obs, a, b);
-      },
-      h, env.plant().dt());
+      env, protocol, env.task().episode_steps, [&](const sim::Observation& o) { return policy(o); }, h,
+      env.plant().dt());
 }
 
 std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net,
                                                              const std::vector<experiment::PlantCase>& cases,
                                                              const env::EnvironmentSpec& nominal,
                                                              const experiment::EvalProtocol& protocol) {
-  nn::Vector a, b;
-  ObservationHistory history(ObservationHistory::of_network(net, "evaluate_policy_on_cases"));
-  bool fresh = true;  // the next observation is an episode's first
+  GreedyPolicy policy(net, "evaluate_policy_on_cases");
   return experiment::evaluate_cases(
-      cases, nominal, protocol,
-      [&](const sim::Observation& o) {
-        const float* obs = fresh ? history.reset(o) : history.push(o);
-        fresh = false;
-        return nn::argmax_action(net, obs, a, b);
-      },
-      [&] { fresh = true; });
+      cases, nominal, protocol, [&](const sim::Observation& o) { return policy(o); },
+      [&] { policy.begin_episode(); });
 }
 
 }  // namespace pendulum::dqn

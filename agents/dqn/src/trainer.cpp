@@ -40,7 +40,7 @@ std::string selection_yaml(const std::string& config_yaml) {
 // score counts as the worst).
 struct Selection {
   std::vector<experiment::CaseResult> plants;
-  double worst = -std::numeric_limits<double>::infinity();
+  double worst = std::numeric_limits<double>::infinity();
   std::string worst_plant;
 };
 
@@ -50,7 +50,6 @@ Selection score_selection(const nn::Mlp& net, const RunConfig& rc, const experim
   s.plants.push_back(experiment::case_result(cases.front(), nominal, rc.task.episode_steps));
   for (auto& c : evaluate_policy_on_cases(net, {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
     s.plants.push_back(std::move(c));
-  s.worst = std::numeric_limits<double>::infinity();
   for (const auto& c : s.plants) {
     const double score = std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
     if (score < s.worst) {

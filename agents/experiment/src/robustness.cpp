@@ -112,6 +112,7 @@ std::pair<env::EnvironmentSpec, EvalProtocol> case_plant(const PlantCase& c, con
     p.theta0_last_deg = c.theta0_deg->second;
   }
   if (c.start_x) p.start_x = *c.start_x;
+  sim::validate(spec.parameters);
   return {spec, p};
 }
 
@@ -119,9 +120,7 @@ void check_cases(const std::vector<PlantCase>& cases, const env::EnvironmentSpec
                  const EvalProtocol& protocol) {
   for (const PlantCase& c : cases) {
     try {
-      const auto [spec, p] = case_plant(c, nominal, protocol);
-      sim::validate(spec.parameters);
-      env::make_environment(spec);
+      env::make_environment(case_plant(c, nominal, protocol).first);
     } catch (const std::exception& e) {
       throw std::invalid_argument(fmt::format("plant '{}': {}", c.name, e.what()));
     }
@@ -144,7 +143,6 @@ std::vector<CaseResult> evaluate_cases(const std::vector<PlantCase>& cases, cons
   std::vector<CaseResult> out;
   for (const PlantCase& c : cases) {
     const auto [spec, p] = case_plant(c, nominal, protocol);
-    sim::validate(spec.parameters);
     auto env = env::make_environment(spec);
     EvalHooks hooks;
     hooks.begin_episode = begin_episode;

@@ -53,7 +53,7 @@ struct CaseResult {
 using Policy = std::function<int(const sim::Observation&)>;
 
 // The plant and protocol of one case: `nominal` (an in-process twin, not randomised, seeded as the
-// agents' evaluations are) and `protocol` changed as the case says.
+// agents' evaluations are) and `protocol` changed as the case says; the parameters validated.
 std::pair<env::EnvironmentSpec, EvalProtocol> case_plant(const PlantCase& c, const env::EnvironmentSpec& nominal,
                                                          const EvalProtocol& protocol);
 // Builds every case's plant once: throws std::invalid_argument naming the case whose plant is
