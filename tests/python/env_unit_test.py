@@ -111,9 +111,11 @@ def test_interrupts(d):
     """SIGINT at random moments of reset/step: KeyboardInterrupt each time, and afterwards the
     environment and its connection are consistent (no late reply taken for a new one)."""
     stop = threading.Event()
+    armed = threading.Event()  # set inside the loop's try: no shot lands in t.start() or before
     pid = os.getpid()
 
     def shooter():
+        armed.wait()
         rng = random.Random(3)
         while not stop.is_set():
             time.sleep(rng.uniform(0.0005, 0.02))
@@ -127,6 +129,7 @@ def test_interrupts(d):
             deadline = time.monotonic() + 6
             while time.monotonic() < deadline:
                 try:
+                    armed.set()
                     obs, info = env.reset(seed=steps)
                     start = info["sequence"]
                     for k in range(1, 60):
@@ -142,6 +145,7 @@ def test_interrupts(d):
         finally:
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # the last shots may still be in flight
             stop.set()
+            armed.set()
             t.join()
             time.sleep(0.05)
             signal.signal(signal.SIGINT, signal.default_int_handler)
