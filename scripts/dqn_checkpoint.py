@@ -12,7 +12,10 @@ As a library: `policy = load(path)`; `policy.q(obs)` (obs = x, xdot, cos θ, sin
 `policy.greedy(obs)` -> 0 (-U), 1 (0 V), 2 (+U). A network trained with dqn.observation_history
 = k takes the last k observations, newest first (`policy.history`, from the checkpoint's
 observation.history): `policy.stack([obs_t, obs_t-1, ...])` builds its input, repeating the
-oldest given observation as the C++ code does at an episode's start.
+oldest given observation as the C++ code does at an episode's start. A network trained with
+dqn.observe_last_action (`policy.last_action`) has each observation followed by the action whose
+step led to it: `policy.slot(obs, action_before)` (action index 0/1/2, 1 at an episode's start)
+gives the entry to pass to `stack`.
 """
 import argparse
 import csv
@@ -47,9 +50,17 @@ class Policy:
                 raise ValueError(f"unknown activation {layer.activation!r}")
             self.layers.append((w, b, layer.activation))
         self.history = max(1, message.observation.history)
-        if not self.layers or self.layers[0][0].shape[1] != 5 * self.history:
+        self.last_action = message.observation.last_action
+        width = 6 if self.last_action else 5
+        if not self.layers or self.layers[0][0].shape[1] != width * self.history:
             raise ValueError(f"the network's input ({self.layers[0][0].shape[1] if self.layers else 0}) is not "
-                             f"{self.history} observation(s) of 5")
+                             f"{self.history} observation(s) of {width}")
+
+    def slot(self, obs, action_before=1):
+        """One entry of the input: the observation, and with last_action the action index whose
+        step led to it as -1, 0 or +1 (1, i.e. 0 V, at an episode's start)."""
+        o = [float(v) for v in obs]
+        return np.asarray(o + [float(action_before - 1)] if self.last_action else o, dtype=np.float32)
 
     def stack(self, recent):
         """The network's input from observations newest first (at least one); missing older ones
@@ -97,7 +108,9 @@ def compare_trajectory(policy, path, tie=1e-4):
                 recent = []
             if step > 0 and prev is not None:
                 x, xdot, th, thdot = (float(prev[k]) for k in ("x", "xdot", "theta", "thetadot"))
-                recent.insert(0, np.array([x, xdot, math.cos(th), math.sin(th), thdot], dtype=np.float32))
+                # prev's own action led to prev's state (none, -1, at an episode's first row)
+                before = int(prev["action"]) if int(prev["step"]) > 0 else 1
+                recent.insert(0, policy.slot([x, xdot, math.cos(th), math.sin(th), thdot], before))
                 del recent[policy.history:]
                 q = policy.q(policy.stack(recent))
                 mine, theirs = int(np.argmax(q)), int(row["action"])
@@ -130,6 +143,7 @@ def main():
     print(f"{a.checkpoint}: {m.kind} checkpoint, network {'-'.join(map(str, policy.sizes))}, "
           f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V"
           + (f", input: the last {policy.history} observations" if policy.history > 1 else "")
+          + (", each with the last action" if policy.last_action else "")
           + (f", worst selection plant {m.selection_score:.4f}" if m.HasField("selection_score") else ""))
     if a.trajectory:
         checked, bad, ties = compare_trajectory(policy, a.trajectory)

@@ -111,6 +111,36 @@ run("robustness", "--checkpoint", best_h, "--out", rob)
 with open(os.path.join(rob, "robustness.csv")) as f:
     nominal = next(r for r in csv.DictReader(f) if r["group"] == "nominal")
 check(abs(float(nominal["score"]) - ev_h["score"]) < 1e-6, "robustness nominal score of a history checkpoint = eval's")
+
+# The last action in the input (dqn.observe_last_action, with a history of 2): the checkpoint says
+# so, the Python reader rebuilds each input from the recorded states and actions as the C++ policy
+# does, eval reproduces best_score through the tool, and a reader that puts 0 V as every last
+# action differs (so the comparison sees the actions).
+ra = os.path.join(a.work, "run-last-action")
+run("train", "--config", tiny, "--run-dir", ra, "--set", "dqn.total_timesteps=2000", "--set", "dqn.observation_history=2",
+    "--set", "dqn.observe_last_action=true")
+best_a = os.path.join(ra, "best.pb")
+traj_a = os.path.join(a.work, "traj-last-action.csv")
+ev_a = json.loads(run("eval", "--checkpoint", best_a, "--json", "--trajectory", traj_a).stdout)
+check(abs(ev_a["score"] - json.load(open(os.path.join(ra, "summary.json")))["best_score"]) < 1e-8,
+      "eval score of a last-action checkpoint equals its best_score")
+py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best_a,
+                     "--proto-dir", a.python_proto, "--trajectory", traj_a], capture_output=True, text=True)
+print(py.stdout, py.stderr)
+check(py.returncode == 0 and " 0 differ" in py.stdout and "each with the last action" in py.stdout,
+      "python greedy actions of a last-action checkpoint match C++")
+pol = dqn_checkpoint.load(best_a, a.python_proto)
+check(pol.last_action and pol.history == 2 and pol.sizes[0] == 12, "the reader sees 2 slots of 6 inputs")
+names = list(pol.message.observation.names)
+check(names[5] == "last_action" and names[11] == "last_action[t-1]" and len(names) == 12, f"input names {names}")
+slot = pol.slot
+pol.slot = lambda obs, action_before=1: slot(obs, 1)  # 0 V as every last action
+_, naive_bad, _ = dqn_checkpoint.compare_trajectory(pol, traj_a)
+check(naive_bad > 0, f"a reader that ignores the last actions differs ({naive_bad} actions): the test can fail")
+p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-a"), "--set", "dqn.observe_last_action=maybe",
+        expect=2)
+check("dqn.observe_last_action" in p.stderr, "a non-boolean observe_last_action is refused naming the key")
+
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-h"), "--set", "dqn.observation_history=0",
         expect=2)
 check("dqn.observation_history" in p.stderr, "observation_history 0 is refused naming the key")

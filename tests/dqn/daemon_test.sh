@@ -32,9 +32,10 @@ grep -q '"score"' "$tmp/eval.json" || lli_fail "eval printed no score"
 grep -q '"episodes": 2' "$tmp/run.json" || lli_fail "run did not report 2 episodes"
 grep -q '"inference_us": {"median": ' "$tmp/run.json" || lli_fail "run did not report inference time"
 # A policy trained on drawn plants and chosen on a selection grid (both only in-process) runs on
-# the daemon's one plant: its checkpoint's training-only keys do not apply to using it.
+# the daemon's one plant: its checkpoint's training-only keys do not apply to using it. Its input
+# stacks two observations, each with the last action (eval and run build it as training did).
 "$dqn" train --config "$root/tests/dqn/data/tiny.yaml" --run-dir "$tmp/rand" --set dqn.total_timesteps=1000 \
-  --set 'model.randomize.factor=[0.8,1.2]' \
+  --set 'model.randomize.factor=[0.8,1.2]' --set dqn.observation_history=2 --set dqn.observe_last_action=true \
   --set 'eval.selection={parameters: [omega], factors: [0.9], action_delay_s: [], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' \
   > /dev/null 2>&1 || lli_fail "randomised local train"
 "$dqn" eval --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --json > "$tmp/rand-eval.json" \

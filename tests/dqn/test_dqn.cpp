@@ -367,12 +367,12 @@ TEST_CASE("dqn: randomisation over a daemon is refused naming the keys") {
 
 TEST_CASE("dqn: the observation history stacks the last k observations, newest first") {
   auto obs = [](double v) { return sim::Observation{v, v + 0.1, v + 0.2, v + 0.3, v + 0.4}; };
-  dqn::ObservationHistory h(3);
+  dqn::ObservationHistory h(dqn::InputLayout{3});
   REQUIRE(h.size() == 15);
   const float* p = h.reset(obs(1));
   for (int i = 0; i < 15; ++i) CHECK(p[i] == float(1 + 0.1 * (i % 5)));  // the first fills every slot
-  h.push(obs(2));
-  p = h.push(obs(3));
+  h.push(obs(2), 0);
+  p = h.push(obs(3), 2);
   for (int i = 0; i < 5; ++i) {
     CHECK(p[i] == float(3 + 0.1 * i));       // t
     CHECK(p[5 + i] == float(2 + 0.1 * i));   // t-1
@@ -380,11 +380,41 @@ TEST_CASE("dqn: the observation history stacks the last k observations, newest f
   }
   p = h.reset(obs(7));  // a new episode forgets the old one
   for (int i = 0; i < 15; ++i) CHECK(p[i] == float(7 + 0.1 * (i % 5)));
-  dqn::ObservationHistory one(1);
+  dqn::ObservationHistory one(dqn::InputLayout{1});
   p = one.reset(obs(1));
-  p = one.push(obs(4));
+  p = one.push(obs(4), 0);
   for (int i = 0; i < 5; ++i) CHECK(p[i] == float(4 + 0.1 * i));
-  CHECK_THROWS(dqn::ObservationHistory(0));
+  CHECK(one.size() == 5);
+  CHECK_THROWS(dqn::ObservationHistory(dqn::InputLayout{0}));
+}
+
+TEST_CASE("dqn: with the last action, each observation of the input is followed by the action that led to it") {
+  auto obs = [](double v) { return sim::Observation{v, v + 0.1, v + 0.2, v + 0.3, v + 0.4}; };
+  dqn::ObservationHistory h(dqn::InputLayout{3, true});
+  REQUIRE(h.size() == 18);
+  const float* p = h.reset(obs(1));
+  for (int s = 0; s < 3; ++s) {
+    for (int i = 0; i < 5; ++i) CHECK(p[6 * s + i] == float(1 + 0.1 * i));
+    CHECK(p[6 * s + 5] == 0.0f);  // the motor is off at an episode's start
+  }
+  h.push(obs(2), 0);      // -U led to obs(2)
+  p = h.push(obs(3), 2);  // +U led to obs(3)
+  CHECK(p[0] == 3.0f);
+  CHECK(p[5] == 1.0f);    // t: +U
+  CHECK(p[6] == 2.0f);
+  CHECK(p[11] == -1.0f);  // t-1: -U
+  CHECK(p[12] == 1.0f);
+  CHECK(p[17] == 0.0f);   // t-2: the start
+  p = h.push(obs(4), 1);
+  CHECK(p[5] == 0.0f);    // 0 V
+  CHECK(p[11] == 1.0f);
+  CHECK(p[17] == -1.0f);
+  dqn::ObservationHistory one(dqn::InputLayout{1, true});
+  one.reset(obs(1));
+  p = one.push(obs(5), 0);
+  CHECK(one.size() == 6);
+  CHECK(p[0] == 5.0f);
+  CHECK(p[5] == -1.0f);
 }
 
 TEST_CASE("dqn: a run with an observation history records it, evaluates with it and resumes exactly") {
@@ -403,14 +433,18 @@ TEST_CASE("dqn: a run with an observation history records it, evaluates with it 
   CHECK(best.observation().names(5) == "x[t-1]");
   CHECK(best.observation().names(14) == "thetadot[t-2]");
   CHECK(best.observation().units_size() == 15);
-  CHECK(dqn::observation_history(best, net, "best.pb") == 3);
+  CHECK(dqn::input_layout(best, net, "best.pb").history == 3);
+  CHECK_FALSE(dqn::input_layout(best, net, "best.pb").last_action);
   // The layout and the network must agree.
   v1::DqnCheckpoint wrong = best;
   wrong.mutable_observation()->set_history(2);
-  CHECK_THROWS_AS(dqn::observation_history(wrong, net, "wrong.pb"), base::ConfigError);
+  CHECK_THROWS_AS(dqn::input_layout(wrong, net, "wrong.pb"), base::ConfigError);
+  wrong = best;
+  wrong.mutable_observation()->set_last_action(true);  // 18 inputs, not the network's 15
+  CHECK_THROWS_AS(dqn::input_layout(wrong, net, "wrong.pb"), base::ConfigError);
   // eval of best.pb reproduces the score recorded during training (the history reset per episode).
   dqn::EnvironmentSource envs(whole.config.env);
-  CHECK(dqn::evaluate_policy(net, envs.evaluation(), whole.config.eval).score == Approx(best.score()).epsilon(1e-12));
+  CHECK(dqn::evaluate_policy(net, {3}, envs.evaluation(), whole.config.eval).score == Approx(best.score()).epsilon(1e-12));
 
   dqn::TrainOptions first = whole;
   first.run_dir = b;

@@ -38,7 +38,7 @@ void copy_field(const Field& f, Vec& v, const std::string& what, const std::stri
 
 LearnerConfig learner_config(const DqnConfig& c) {
   LearnerConfig lc;
-  lc.sizes = {sim::kObservationSize * c.observation_history};
+  lc.sizes = {c.input_layout().size()};
   lc.sizes.insert(lc.sizes.end(), c.net_arch.begin(), c.net_arch.end());
   lc.sizes.push_back(sim::kActionCount);
   lc.init = c.init;
@@ -55,7 +55,7 @@ LearnerConfig learner_config(const DqnConfig& c) {
 
 TrainingState::TrainingState(const RunConfig& rc)
     : learner(learner_config(rc.dqn), derive_seed(rc.seed, kInitRole, 0)),
-      buffer(rc.dqn.buffer_size, sim::kObservationSize * rc.dqn.observation_history),
+      buffer(rc.dqn.buffer_size, rc.dqn.input_layout().size()),
       explore_rng(derive_seed(rc.seed, kExploreRole, 0)),
       sample_rng(derive_seed(rc.seed, kSampleRole, 0)) {}
 

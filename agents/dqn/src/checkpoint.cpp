@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/base/files.hpp"
@@ -57,26 +59,33 @@ nn::Mlp network_from_proto(const v1::Network& in, const std::string& source) {
   return net;
 }
 
-void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V, int history) {
+void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V, InputLayout layout) {
   out->Clear();
-  for (int j = 0; j < history; ++j) {
+  std::vector<std::pair<const char*, const char*>> slot{
+      {"x", "m"}, {"xdot", "m/s"}, {"cos_theta", "1"}, {"sin_theta", "1"}, {"thetadot", "rad/s"}};
+  if (layout.last_action) slot.emplace_back("last_action", "1");
+  for (int j = 0; j < layout.history; ++j) {
     const std::string suffix = j == 0 ? "" : "[t-" + std::to_string(j) + "]";
-    for (const char* n : {"x", "xdot", "cos_theta", "sin_theta", "thetadot"}) out->add_names(n + suffix);
-    for (const char* u : {"m", "m/s", "1", "1", "rad/s"}) out->add_units(u);
+    for (const auto& [name, unit] : slot) {
+      out->add_names(std::string(name).append(suffix));
+      out->add_units(unit);
+    }
   }
   for (const char* a : {"-U", "0", "+U"}) out->add_actions(a);
   out->set_amplitude_v(amplitude_V);
-  // 1 is left out, so that checkpoints without a history are byte for byte what they were.
-  if (history != 1) out->set_history(history);
+  // 1 and false are left out, so that checkpoints without them are byte for byte what they were.
+  if (layout.history != 1) out->set_history(layout.history);
+  if (layout.last_action) out->set_last_action(true);
 }
 
-int observation_history(const v1::DqnCheckpoint& checkpoint, const nn::Mlp& net, const std::string& source) {
-  const int k = std::max(1, int(checkpoint.observation().history()));
-  if (net.input_size() != k * sim::kObservationSize)
+InputLayout input_layout(const v1::DqnCheckpoint& checkpoint, const nn::Mlp& net, const std::string& source) {
+  const InputLayout layout{std::max(1, int(checkpoint.observation().history())), checkpoint.observation().last_action()};
+  if (net.input_size() != layout.size())
     throw base::ConfigError(source + ": the network has " + std::to_string(net.input_size()) +
-                            " inputs, its observation layout stacks " + std::to_string(k) + " observation(s) of " +
-                            std::to_string(sim::kObservationSize));
-  return k;
+                            " inputs, its observation layout stacks " + std::to_string(layout.history) +
+                            " observation(s) of " + std::to_string(layout.slot()) +
+                            (layout.last_action ? " (with the last action)" : ""));
+  return layout;
 }
 
 void write_checkpoint(const std::filesystem::path& path, const v1::DqnCheckpoint& checkpoint) {

@@ -51,6 +51,7 @@ DqnConfig read_dqn(ConfigMap m) {
     if (s <= 0 || s > 4096) m.fail("net_arch", "sizes must be in 1..4096");
   c.observation_history = m.get<int>("observation_history", c.observation_history);
   if (c.observation_history < 1 || c.observation_history > 64) m.fail("observation_history", "must be in 1..64");
+  c.observe_last_action = m.get<bool>("observe_last_action", c.observe_last_action);
   try {
     c.init = nn::parse_init(m.get<std::string>("init", "pytorch"));
   } catch (const std::invalid_argument& e) {

@@ -31,57 +31,47 @@ env::Environment& EnvironmentSource::training(std::int64_t episode) { return mak
 // comparable, and `eval` of best.pb reproduces the score recorded during training.
 env::Environment& EnvironmentSource::evaluation() { return make(evaluation_, kEvaluationRole, 0); }
 
-ObservationHistory::ObservationHistory(int k) : v_(std::size_t(std::max(k, 1)) * sim::kObservationSize) {
-  if (k < 1) throw std::invalid_argument("observation history must be >= 1, not " + std::to_string(k));
+ObservationHistory::ObservationHistory(InputLayout layout)
+    : layout_(layout), v_(std::size_t(std::max(layout.size(), 0))) {
+  if (layout.history < 1)
+    throw std::invalid_argument("observation history must be >= 1, not " + std::to_string(layout.history));
 }
 
-int ObservationHistory::of_network(const nn::Mlp& net, const std::string& source) {
-  const int n = net.input_size();
-  if (n <= 0 || n % sim::kObservationSize != 0)
-    throw base::ConfigError(source + ": the network has " + std::to_string(n) + " inputs, not a multiple of the " +
-                            std::to_string(sim::kObservationSize) + " of an observation");
-  return n / sim::kObservationSize;
+void ObservationHistory::write_slot(float* slot, const sim::Observation& o, int action_before) const {
+  to_float(o, slot);
+  if (layout_.last_action) slot[sim::kObservationSize] = float(action_before - 1);
 }
 
 const float* ObservationHistory::reset(const sim::Observation& o) {
-  for (std::size_t j = 0; j < v_.size(); j += sim::kObservationSize) to_float(o, v_.data() + j);
+  const int slot = layout_.slot();
+  for (std::size_t j = 0; j < v_.size(); j += std::size_t(slot)) write_slot(v_.data() + j, o, 1);
   return v_.data();
 }
 
-const float* ObservationHistory::push(const sim::Observation& o) {
-  std::copy_backward(v_.begin(), v_.end() - sim::kObservationSize, v_.end());
-  to_float(o, v_.data());
+const float* ObservationHistory::push(const sim::Observation& o, int action_before) {
+  std::copy_backward(v_.begin(), v_.end() - layout_.slot(), v_.end());
+  write_slot(v_.data(), o, action_before);
   return v_.data();
 }
 
-namespace {
+GreedyPolicy::GreedyPolicy(const nn::Mlp& net, InputLayout layout, const std::string& source)
+    : net_(net), history_(layout) {
+  if (net.input_size() != layout.size())
+    throw std::invalid_argument(source + ": the network has " + std::to_string(net.input_size()) +
+                                " inputs, its input layout " + std::to_string(layout.size()));
+}
 
-// The greedy policy of `net` (argmax over its Q-values) on the last k observations it was given;
-// begin_episode() before each episode, so that its first observation fills the history.
-class GreedyPolicy {
- public:
-  GreedyPolicy(const nn::Mlp& net, const std::string& source)
-      : net_(net), history_(ObservationHistory::of_network(net, source)) {}
-  int operator()(const sim::Observation& o) {
-    const float* obs = fresh_ ? history_.reset(o) : history_.push(o);
-    fresh_ = false;
-    return nn::argmax_action(net_, obs, a_, b_);
-  }
-  void begin_episode() { fresh_ = true; }
+int GreedyPolicy::operator()(const sim::Observation& o) {
+  const float* input = fresh_ ? history_.reset(o) : history_.push(o, last_action_);
+  fresh_ = false;
+  last_action_ = nn::argmax_action(net_, input, a_, b_);
+  return last_action_;
+}
 
- private:
-  const nn::Mlp& net_;
-  ObservationHistory history_;
-  nn::Vector a_, b_;
-  bool fresh_ = true;
-};
-
-}  // namespace
-
-experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
+experiment::EvalResult evaluate_policy(const nn::Mlp& net, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks) {
-  GreedyPolicy policy(net, "evaluate_policy");
+  GreedyPolicy policy(net, layout, "evaluate_policy");
   experiment::EvalHooks h = hooks;
   h.begin_episode = [&] {
     policy.begin_episode();
@@ -92,11 +82,11 @@ experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env
       env.plant().dt());
 }
 
-std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net,
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net, InputLayout layout,
                                                              const std::vector<experiment::PlantCase>& cases,
                                                              const env::EnvironmentSpec& nominal,
                                                              const experiment::EvalProtocol& protocol) {
-  GreedyPolicy policy(net, "evaluate_policy_on_cases");
+  GreedyPolicy policy(net, layout, "evaluate_policy_on_cases");
   return experiment::evaluate_cases(
       cases, nominal, protocol, [&](const sim::Observation& o) { return policy(o); },
       [&] { policy.begin_episode(); });

@@ -48,7 +48,7 @@ Selection score_selection(const nn::Mlp& net, const RunConfig& rc, const experim
   const auto& cases = rc.selection->cases();
   Selection s;
   s.plants.push_back(experiment::case_result(cases.front(), nominal, rc.task.episode_steps));
-  for (auto& c : evaluate_policy_on_cases(net, {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
+  for (auto& c : evaluate_policy_on_cases(net, rc.dqn.input_layout(), {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
     s.plants.push_back(std::move(c));
   for (const auto& c : s.plants) {
     const double score = std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
@@ -131,7 +131,7 @@ TrainResult train(const TrainOptions& opt) {
     ck.set_format_version(kCheckpointFormatVersion);
     ck.set_kind(kind);
     ck.set_config_yaml(rc.yaml);
-    fill_observation_layout(ck.mutable_observation(), amplitude, c.observation_history);
+    fill_observation_layout(ck.mutable_observation(), amplitude, c.input_layout());
     network_to_proto(state.learner.online(), ck.mutable_network());
     ck.set_train_step(k.total_steps);
     ck.set_score(score);
@@ -158,7 +158,7 @@ TrainResult train(const TrainOptions& opt) {
   // With eval.selection, best.pb is the network whose worst plant of the selection is best, and
   // selection/robustness.csv is that network's report on it.
   auto evaluate_now = [&](std::int64_t due_step) {
-    const auto r = evaluate_policy(state.learner.online(), envs.evaluation(), rc.eval);
+    const auto r = evaluate_policy(state.learner.online(), c.input_layout(), envs.evaluation(), rc.eval);
     ++k.evaluations;
     folder->inference_rows(std::uint64_t(due_step), r);
     k.last_score = r.score;
@@ -201,7 +201,7 @@ TrainResult train(const TrainOptions& opt) {
   std::int64_t last_checkpoint = k.total_steps;
   std::int64_t pending_evaluation = -1;  // a daemon is one plant: evaluate at the episode's end
   bool stopped = false;
-  ObservationHistory history(c.observation_history);
+  ObservationHistory history(c.input_layout());
   std::vector<float> obs_v(std::size_t(history.size())), next_v(obs_v.size());
   float *obs = obs_v.data(), *next_obs = next_v.data();
   while (!dqn.done() && !reached) {
@@ -213,7 +213,7 @@ TrainResult train(const TrainOptions& opt) {
       epsilon = dqn.epsilon();
       const int action = dqn.act(obs);
       const sim::Transition tr = env.step(action);
-      std::copy_n(history.push(tr.observation), history.size(), next_obs);
+      std::copy_n(history.push(tr.observation, action), history.size(), next_obs);
       dqn.step(obs, action, float(tr.reward), next_obs, tr.terminated, tr.truncated);
       ++episode_length;
       episode_return += tr.reward;

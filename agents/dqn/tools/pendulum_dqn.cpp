@@ -100,7 +100,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
              const std::string& trajectory, bool json, const Common& common) {
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
-  dqn::observation_history(ck, net, checkpoint);  // the layout and the network agree
+  const dqn::InputLayout layout = dqn::input_layout(ck, net, checkpoint);
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn eval", fs::path(checkpoint).parent_path());
   experiment::EvalProtocol protocol = rc.eval;
@@ -112,7 +112,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
   experiment::EvalHooks hooks;
   if (!trajectory.empty()) hooks.trajectory = [&](const experiment::TrajectoryRow& r) { rows.push_back(r); };
   dqn::EnvironmentSource envs(rc.env);
-  const auto result = dqn::evaluate_policy(net, envs.evaluation(), protocol, hooks);
+  const auto result = dqn::evaluate_policy(net, layout, envs.evaluation(), protocol, hooks);
   if (!trajectory.empty()) experiment::write_trajectory_csv(trajectory, rows);
   const auto& results = result.episodes;
   const double score = result.score;
@@ -138,9 +138,8 @@ int cmd_robustness(const std::string& checkpoint, const std::string& config, con
   const auto ck = dqn::read_checkpoint(checkpoint);
   const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
   const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  dqn::observation_history(ck, net, checkpoint);  // the layout and the network agree
-  const auto results =
-      dqn::evaluate_policy_on_cases(net, experiment::load_robustness_grid(grid).cases(), rc.env, rc.eval);
+  const auto results = dqn::evaluate_policy_on_cases(net, dqn::input_layout(ck, net, checkpoint),
+                                                      experiment::load_robustness_grid(grid).cases(), rc.env, rc.eval);
   if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
   experiment::write_robustness_report(out, results, label);
   fmt::print("{}", experiment::robustness_markdown(results, label));
@@ -154,24 +153,23 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
-  dqn::ObservationHistory history(dqn::observation_history(ck, net, checkpoint));
+  dqn::GreedyPolicy policy(net, dqn::input_layout(ck, net, checkpoint), checkpoint);
   auto env = env::make_environment(rc.env);
-  nn::Vector a, b;
-  const float* obs = nullptr;
   std::vector<double> inference_us, period_ms, returns;
   std::vector<int> lengths;
   using clock = std::chrono::steady_clock;
   bool in_episode = false;
   try {
     for (int e = 0; e < episodes && !g_interrupt.load(); ++e) {
-      obs = history.reset(env->reset());
+      policy.begin_episode();
+      sim::Observation obs = env->reset();
       in_episode = true;
       double total = 0.0;
       int length = 0;
       auto last = clock::now();
       while (!g_interrupt.load()) {
         const auto t0 = clock::now();
-        const int action = nn::argmax_action(net, obs, a, b);
+        const int action = policy(obs);
         const auto t1 = clock::now();
         const auto tr = env->step(action);
         const auto t2 = clock::now();
@@ -180,7 +178,7 @@ int cmd_run(const std::string& checkpoint, const std::string& config, int episod
         last = t2;
         total += tr.reward;
         ++length;
-        obs = history.push(tr.observation);
+        obs = tr.observation;
         if (tr.terminated || tr.truncated) break;
       }
       in_episode = false;

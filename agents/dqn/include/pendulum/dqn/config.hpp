@@ -18,13 +18,28 @@
 
 namespace pendulum::dqn {
 
+// The network's input: the last `history` observations, newest first (dqn.observation_history,
+// the checkpoint's observation.history), each optionally followed by the action taken just before
+// it (dqn.observe_last_action, observation.last_action), as -1, 0 or +1, the voltage's sign. A
+// policy cannot see from one observation what it is applying while an action delay holds the
+// previous voltage, nor tell its own drive from the plant's response; the action says both.
+struct InputLayout {
+  int history = 1;
+  bool last_action = false;
+  int slot() const { return sim::kObservationSize + (last_action ? 1 : 0); }
+  int size() const { return history * slot(); }
+};
+
 enum class TrainFrequencyUnit { step, episode };
 
 struct DqnConfig {
-  std::vector<int> net_arch{256, 256};      // hidden layers; input 5 x observation_history, output 3
+  std::vector<int> net_arch{256, 256};      // hidden layers; input InputLayout::size(), output 3
   // The network's input: the last k observations, newest first (k = 1: the current one only, the
   // paper's); at an episode's start the first observation fills all k. Recorded in checkpoints.
   int observation_history = 1;
+  // Each observation of the input followed by the action taken just before it (InputLayout).
+  bool observe_last_action = false;
+  InputLayout input_layout() const { return {observation_history, observe_last_action}; }
   nn::Init init = nn::Init::pytorch;
   double learning_rate = 3e-4;
   double gamma = 0.995;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "pendulum/dqn/config.hpp"
 #include "pendulum/env/make_environment.hpp"
 #include "pendulum/experiment/protocol.hpp"
 #include "pendulum/experiment/robustness.hpp"
@@ -36,31 +37,48 @@ inline void to_float(const sim::Observation& o, float* out) {
   for (int i = 0; i < sim::kObservationSize; ++i) out[i] = float(o[i]);
 }
 
-// The network's input: the last k observations, newest first (dqn.observation_history, the
-// checkpoint's observation.history); reset() fills all k with an episode's first observation.
-// With k = 1 it is to_float of the current observation.
+// The input of InputLayout: reset() fills every slot with an episode's first observation (and the
+// action 0: the motor is off at an episode's start); push() adds the newest. With history 1 and no
+// action it is to_float of the current observation.
 class ObservationHistory {
  public:
-  explicit ObservationHistory(int k);
-  // k from a network's input size (a multiple of the observation's); throws otherwise.
-  static int of_network(const nn::Mlp& net, const std::string& source);
+  explicit ObservationHistory(InputLayout layout);
   const float* reset(const sim::Observation& o);
-  const float* push(const sim::Observation& o);
+  // `action_before`: the action index (0 = -U, 1 = 0 V, 2 = +U) whose step led to `o`.
+  const float* push(const sim::Observation& o, int action_before);
   const float* data() const { return v_.data(); }
   int size() const { return int(v_.size()); }
 
  private:
+  void write_slot(float* slot, const sim::Observation& o, int action_before) const;
+  InputLayout layout_;
   std::vector<float> v_;
 };
 
-// The protocol's greedy episodes of `net` (argmax over its Q-values); the network's input size
-// says how many observations it stacks (ObservationHistory).
-experiment::EvalResult evaluate_policy(const nn::Mlp& net, env::Environment& env,
+// The greedy policy of `net` (argmax over its Q-values) on the observations it was given, as
+// inputs of `layout`; begin_episode() before each episode, so that its first observation fills the
+// history. Throws std::invalid_argument naming `source` if the network's input is not the layout's.
+class GreedyPolicy {
+ public:
+  GreedyPolicy(const nn::Mlp& net, InputLayout layout, const std::string& source);
+  int operator()(const sim::Observation& o);
+  void begin_episode() { fresh_ = true; }
+
+ private:
+  const nn::Mlp& net_;
+  ObservationHistory history_;
+  nn::Vector a_, b_;
+  bool fresh_ = true;
+  int last_action_ = 1;
+};
+
+// The protocol's greedy episodes of `net` (argmax over its Q-values) on inputs of `layout`.
+experiment::EvalResult evaluate_policy(const nn::Mlp& net, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks = {});
 
 // The same greedy policy on each plant of `cases` around `nominal` (experiment::evaluate_cases).
-std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net,
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net, InputLayout layout,
                                                              const std::vector<experiment::PlantCase>& cases,
                                                              const env::EnvironmentSpec& nominal,
                                                              const experiment::EvalProtocol& protocol);
