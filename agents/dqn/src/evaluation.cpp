@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "pendulum/base/config.hpp"
-
 namespace pendulum::dqn {
 using env::kEvaluationRole;
 using env::kTrainingRole;
