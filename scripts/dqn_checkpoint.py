@@ -74,7 +74,8 @@ class Policy:
         return [self.layers[0][0].shape[1]] + [w.shape[0] for w, _, _ in self.layers]
 
     def q(self, obs):
-        """Q-values for one observation (5,) or a batch (n, 5), in float32 as the C++ code."""
+        """Q-values for one input (its `stack`: 5 values without a history or the last action) or a
+        batch of them (n, inputs), in float32 as the C++ code."""
         a = np.asarray(obs, dtype=np.float32)
         for w, b, act in self.layers:
             a = a @ w.T + b

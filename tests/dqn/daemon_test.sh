@@ -38,9 +38,13 @@ grep -q '"inference_us": {"median": ' "$tmp/run.json" || lli_fail "run did not r
   --set 'model.randomize.factor=[0.8,1.2]' --set dqn.observation_history=2 --set dqn.observe_last_action=true \
   --set 'eval.selection={parameters: [omega], factors: [0.9], action_delay_s: [], measurement_noise_sigma_theta: [], theta0_deg: [], start_x: []}' \
   > /dev/null 2>&1 || lli_fail "randomised local train"
-"$dqn" eval --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --json > "$tmp/rand-eval.json" \
-  || lli_fail "eval of a randomised policy through the daemon"
+"$dqn" eval --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --json --set env.action_noise_percent=0 \
+  > "$tmp/rand-eval.json" || lli_fail "eval of a randomised policy through the daemon"
 grep -q '"score"' "$tmp/rand-eval.json" || lli_fail "randomised eval printed no score"
+"$dqn" eval --checkpoint "$tmp/rand/best.pb" --json --set env.action_noise_percent=0 > "$tmp/rand-eval-local.json" \
+  || lli_fail "local eval of the randomised policy"
+cmp -s "$tmp/rand-eval.json" "$tmp/rand-eval-local.json" \
+  || lli_fail "the daemon's and the local twin's eval of the last-action policy differ: $(cat "$tmp/rand-eval.json" "$tmp/rand-eval-local.json")"
 "$dqn" run --checkpoint "$tmp/rand/best.pb" --env "$endpoint" --episodes 1 > "$tmp/rand-run.json" \
   || lli_fail "run of a randomised policy through the daemon"
 grep -q '"episodes": 1' "$tmp/rand-run.json" || lli_fail "randomised run did not report 1 episode"

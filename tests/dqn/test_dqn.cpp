@@ -409,12 +409,70 @@ TEST_CASE("dqn: with the last action, each observation of the input is followed 
   CHECK(p[5] == 0.0f);    // 0 V
   CHECK(p[11] == 1.0f);
   CHECK(p[17] == -1.0f);
+  p = h.reset(obs(8));    // a new episode forgets the old actions too
+  for (int s = 0; s < 3; ++s) {
+    CHECK(p[6 * s] == 8.0f);
+    CHECK(p[6 * s + 5] == 0.0f);
+  }
   dqn::ObservationHistory one(dqn::InputLayout{1, true});
   one.reset(obs(1));
   p = one.push(obs(5), 0);
   CHECK(one.size() == 6);
   CHECK(p[0] == 5.0f);
   CHECK(p[5] == -1.0f);
+}
+
+TEST_CASE("dqn: training stores with each observation the action that led to it, and a resume cannot change the input") {
+  constexpr int H = 5, S = 6, N = H * S;  // 5 slots of 6: 30 inputs, as many as 6 observations without actions
+  const std::vector<std::string> o{"dqn.observation_history=5", "dqn.observe_last_action=true",
+                                   "dqn.total_timesteps=1500"};  // buffer 2000: no wrap
+  const fs::path a = fresh_dir("last-action");
+  dqn::TrainOptions opt;
+  opt.config = tiny(o);
+  opt.run_dir = a;
+  REQUIRE(dqn::train(opt).complete);
+  const auto last = dqn::read_checkpoint(a / "last.pb");
+  CHECK(last.observation().last_action());
+  const auto& r = last.replay();
+  REQUIRE(r.observation_size() == N);
+  REQUIRE(r.added() == 1500);
+  auto obs = [&](int i, int j) { return r.observations(N * i + j); };
+  auto next = [&](int i, int j) { return r.next_observations(N * i + j); };
+  int episodes = 1, starts_ok = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const int action = static_cast<unsigned char>(r.actions()[std::size_t(i)]);
+    REQUIRE(next(i, S - 1) == float(action - 1));  // the action taken at obs(i) led to next(i)
+    for (int j = 0; j < N - S; ++j) REQUIRE(next(i, S + j) == obs(i, j));  // the rest moved one slot back
+    if (i + 1 == 1500) break;
+    bool same = true;
+    for (int j = 0; same && j < N; ++j) same = obs(i + 1, j) == next(i, j);
+    if (!same) {  // a new episode: its first observation in every slot, with 0 V
+      ++episodes;
+      bool start = true;
+      for (int j = 0; j < N; ++j) start = start && obs(i + 1, j) == (j % S == S - 1 ? 0.0f : obs(i + 1, j % S));
+      starts_ok += start;
+    }
+  }
+  for (int s = 0; s < H; ++s) CHECK(obs(0, S * s + S - 1) == 0.0f);
+  CHECK(episodes >= 7);  // 200-step episodes, more where the cart left the track
+  CHECK(starts_ok == episodes - 1);
+
+  // A resume may not change the input, not even to a layout of the same size (6 observations).
+  for (const auto& changed : std::vector<std::vector<std::string>>{
+           {"dqn.observation_history=6", "dqn.total_timesteps=2000"},
+           {"dqn.observation_history=5", "dqn.total_timesteps=2000"}}) {
+    dqn::TrainOptions more;
+    more.config = tiny(changed);
+    more.run_dir = a;
+    more.resume = true;
+    try {
+      dqn::train(more);
+      FAIL("a resume with another input layout was accepted");
+    } catch (const base::ConfigError& e) {
+      CHECK_THAT(e.what(), Catch::Contains("dqn.observe_last_action") && Catch::Contains("start a new run"));
+    }
+  }
+  fs::remove_all(a);
 }
 
 TEST_CASE("dqn: a run with an observation history records it, evaluates with it and resumes exactly") {
@@ -467,6 +525,7 @@ TEST_CASE("dqn: a run with an observation history records it, evaluates with it 
   REQUIRE(dqn::train(plain).complete);
   const auto p = dqn::read_checkpoint(c / "best.pb");
   CHECK(p.observation().history() == 0);
+  CHECK_FALSE(p.observation().last_action());
   CHECK(p.observation().names_size() == 5);
   CHECK(dqn::network_from_proto(p.network(), "best.pb").input_size() == 5);
   for (const auto& d : {a, b, c}) fs::remove_all(d);

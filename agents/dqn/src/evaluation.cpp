@@ -54,9 +54,11 @@ const float* ObservationHistory::push(const sim::Observation& o, int action_befo
 
 GreedyPolicy::GreedyPolicy(const nn::Mlp& net, InputLayout layout, const std::string& source)
     : net_(net), history_(layout) {
+  // Callers take the layout from the checkpoint (input_layout, which checks it) or the run's
+  // configuration; a mismatch here is a programming error.
   if (net.input_size() != layout.size())
     throw std::invalid_argument(source + ": the network has " + std::to_string(net.input_size()) +
-                                " inputs, its input layout " + std::to_string(layout.size()));
+                                " inputs, the input layout " + std::to_string(layout.size()));
 }
 
 int GreedyPolicy::operator()(const sim::Observation& o) {

@@ -78,6 +78,13 @@ TrainResult train(const TrainOptions& opt) {
     const fs::path last_pb = opt.run_dir / "last.pb";
     const v1::DqnCheckpoint ck = read_checkpoint(last_pb);
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
+    // The network's input is fixed for a run (two layouts can even have the same size).
+    const InputLayout was = input_layout(ck, network_from_proto(ck.network(), last_pb.string()), last_pb.string());
+    if (was.history != c.observation_history || was.last_action != c.observe_last_action)
+      throw base::ConfigError(fmt::format(
+          "{}: dqn.observation_history / dqn.observe_last_action ({} / {}) differ from the run's ({} / {}): the "
+          "network's input is fixed for a run; resume without changing them, or start a new run",
+          opt.run_dir.string(), c.observation_history, c.observe_last_action, was.history, was.last_action));
     restore(state, ck, last_pb.string());
     // best.pb is chosen by one criterion over the whole run.
     if (selection_yaml(ck.config_yaml()) != selection_yaml(rc.yaml))

@@ -17,7 +17,7 @@ void network_to_proto(const nn::Mlp& net, v1::Network* out);
 nn::Mlp network_from_proto(const v1::Network& in, const std::string& source);
 
 // The names and units of every input of `layout` (dqn.observation_history, dqn.observe_last_action).
-void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V, InputLayout layout = {});
+void fill_observation_layout(v1::ObservationLayout* out, double amplitude_V, InputLayout layout);
 // The checkpoint's input layout (observation.history, 0 read as 1; observation.last_action),
 // checked against the network's input size; throws ConfigError naming `source` if they disagree.
 InputLayout input_layout(const v1::DqnCheckpoint& checkpoint, const nn::Mlp& net, const std::string& source);
