@@ -175,6 +175,57 @@ done
 cp "$runs/fast-rand-hist16-sel-600k/best.pb" "$out/fast-rand-hist16-sel-600k/best.pb"
 cp "$runs/fast-rand-hist16-sel-net256/best.pb" "$out/fast-rand-hist16-sel-net256/best.pb"
 
+# Fifth round (README.md): each observation of the input with the action that led to it
+# (dqn.observe_last_action), and a lower learning rate.
+act16=("${rand16[@]}" --set dqn.observe_last_action=true)
+train fast-rand-hist16-act-sel "${act16[@]}" --set dqn.total_timesteps=300000 --set "$sel"
+for s in 2 3 4; do train fast-rand-hist16-act-sel-s$s "${act16[@]}" --set dqn.total_timesteps=300000 --set seed=$s --set "$sel"; done
+train fast-omega20-hist16-act-sel "${omega20[@]}" --set dqn.observe_last_action=true --set "$sel"
+for s in 1 2; do
+  train fast-rand-hist16-act-sel-net256$([ $s = 1 ] || echo -s$s) "${act16[@]}" --set dqn.total_timesteps=300000 \
+    --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$sel"
+  train fast-rand-hist16-act-sel-buf200k$([ $s = 1 ] || echo -s$s) "${act16[@]}" --set dqn.total_timesteps=300000 \
+    --set dqn.buffer_size=200000 --set seed=$s --set "$sel"
+done
+train fast-rand-hist16-act-sel-polyak "${act16[@]}" --set dqn.total_timesteps=300000 --set dqn.tau=0.02 \
+  --set dqn.target_update_interval=10 --set "$sel"
+for s in 1 2 3 4; do
+  train fast-rand-hist16-act-sel-lr3e4-600k$([ $s = 1 ] || echo -s$s) "${act16[@]}" --set dqn.total_timesteps=600000 \
+    --set dqn.learning_rate=3e-4 --set seed=$s --set "$sel"
+done
+train fast-rand-omega75-hist16-act-sel-lr3e4-600k "${act16[@]}" --set dqn.total_timesteps=600000 \
+  --set dqn.learning_rate=3e-4 --set 'model.randomize.omega=[0.75,1.2]' --set "$sel"
+# Controls: the learning rate alone (no last action), and the 256x256 network at 3e-4.
+for s in 1 2; do
+  sfx=$([ $s = 1 ] || echo -s$s)
+  train fast-rand-hist16-sel-lr3e4-600k$sfx "${rand16[@]}" --set dqn.total_timesteps=600000 --set dqn.learning_rate=3e-4 \
+    --set seed=$s --set "$sel"
+  train fast-rand-hist16-act-sel-lr3e4-net256-600k$sfx "${act16[@]}" --set dqn.total_timesteps=600000 \
+    --set dqn.learning_rate=3e-4 --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$sel"
+done
+# Seeds 1 and 2 of the 600 000-step runs continued to 1 200 000 (constant epsilon: the same as a
+# 1 200 000-step run).
+for s in 1 2; do
+  sfx=$([ $s = 1 ] || echo -s$s)
+  if [ ! -f "$runs/fast-rand-hist16-act-sel-lr3e4-1200k$sfx/summary.json" ] ||
+     ! grep -q '"total_steps": 1200000' "$runs/fast-rand-hist16-act-sel-lr3e4-1200k$sfx/summary.json"; then
+    [ -d "$runs/fast-rand-hist16-act-sel-lr3e4-1200k$sfx" ] ||
+      cp -r "$runs/fast-rand-hist16-act-sel-lr3e4-600k$sfx" "$runs/fast-rand-hist16-act-sel-lr3e4-1200k$sfx"
+    nice -n 10 "$dqn" train --resume "$runs/fast-rand-hist16-act-sel-lr3e4-1200k$sfx" --set dqn.total_timesteps=1200000
+  fi
+done
+for n in fast-rand-hist16-act-sel fast-rand-hist16-act-sel-s2 fast-rand-hist16-act-sel-s3 fast-rand-hist16-act-sel-s4 \
+    fast-omega20-hist16-act-sel fast-rand-hist16-act-sel-net256 fast-rand-hist16-act-sel-net256-s2 \
+    fast-rand-hist16-act-sel-buf200k fast-rand-hist16-act-sel-buf200k-s2 fast-rand-hist16-act-sel-polyak \
+    fast-rand-hist16-act-sel-lr3e4-600k fast-rand-hist16-act-sel-lr3e4-600k-s2 fast-rand-hist16-act-sel-lr3e4-600k-s3 \
+    fast-rand-hist16-act-sel-lr3e4-600k-s4 fast-rand-omega75-hist16-act-sel-lr3e4-600k \
+    fast-rand-hist16-act-sel-lr3e4-1200k fast-rand-hist16-act-sel-lr3e4-1200k-s2 fast-rand-hist16-sel-lr3e4-600k \
+    fast-rand-hist16-sel-lr3e4-600k-s2 fast-rand-hist16-act-sel-lr3e4-net256-600k \
+    fast-rand-hist16-act-sel-lr3e4-net256-600k-s2; do
+  grid $n --set task.measurement_noise_sigma_theta=0
+done
+cp "$runs/fast-rand-hist16-act-sel-lr3e4-600k/best.pb" "$out/fast-rand-hist16-act-sel-lr3e4-600k/best.pb"
+
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
   --run "randomised (300k)=$runs/fast-randomized-300k/robustness" \
@@ -197,3 +248,10 @@ cp "$runs/fast-rand-hist16-sel-net256/best.pb" "$out/fast-rand-hist16-sel-net256
   --run "randomised ±20 %, history 16, selection (600k)=$out/fast-rand-hist16-sel-600k" \
   --run "randomised ±20 %, history 16, selection, 256×256=$out/fast-rand-hist16-sel-net256" \
   --out "$out/fourth-round.png" --table "$out/fourth-round.md" --csv "$out/fourth-round.csv" --target 0.85
+# The fifth round's best beside the nominal policy and the fourth round's best.
+/usr/bin/python3 scripts/plot_robustness.py --run "nominal (quick preset)=$out/fast-nominal" \
+  --run "randomised ±20 %, history 16, selection (600k; fourth round)=$out/fast-rand-hist16-sel-600k" \
+  --run "+ last action, lr 3e-4 (600k)=$out/fast-rand-hist16-act-sel-lr3e4-600k" \
+  --run "+ last action, lr 3e-4 (600k), seed 2=$out/fast-rand-hist16-act-sel-lr3e4-600k-s2" \
+  --run "lr 3e-4 without the last action (600k)=$out/fast-rand-hist16-sel-lr3e4-600k" \
+  --out "$out/fifth-round.png" --table "$out/fifth-round.md" --csv "$out/fifth-round.csv" --target 0.85
