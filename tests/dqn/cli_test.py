@@ -137,6 +137,16 @@ slot = pol.slot
 pol.slot = lambda obs, action_before=1: slot(obs, 1)  # 0 V as every last action
 _, naive_bad, _ = dqn_checkpoint.compare_trajectory(pol, traj_a)
 check(naive_bad > 0, f"a reader that ignores the last actions differs ({naive_bad} actions): the test can fail")
+# An ensemble (--checkpoint repeated): best.pb and last.pb of the same run act together; networks
+# of different input layouts are refused, naming the file.
+p = run("eval", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"))
+check("ensemble of 2 checkpoints" in p.stdout, "eval of an ensemble says so")
+rob_e = os.path.join(a.work, "rob-ensemble")
+run("robustness", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"), "--out", rob_e)
+check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the ensemble's report names its files")
+p = run("eval", "--checkpoint", best_a, "--checkpoint", best, expect=2)
+check("an ensemble needs networks of one layout" in p.stderr and "best.pb" in p.stderr,
+      "an ensemble of two input layouts is refused naming the file")
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-a"), "--set", "dqn.observe_last_action=maybe",
         expect=2)
 check("dqn.observe_last_action" in p.stderr, "a non-boolean observe_last_action is refused naming the key")

@@ -388,6 +388,34 @@ TEST_CASE("dqn: the observation history stacks the last k observations, newest f
   CHECK_THROWS(dqn::ObservationHistory(dqn::InputLayout{0}));
 }
 
+TEST_CASE("dqn: an ensemble acts on the sum of its networks' Q-values") {
+  std::mt19937_64 rng(7);
+  nn::Mlp a({6, 16, 3}), b({6, 16, 3});
+  nn::initialise(a, nn::Init::pytorch, rng);
+  nn::initialise(b, nn::Init::pytorch, rng);
+  const dqn::InputLayout layout{1, true};
+  dqn::GreedyPolicy ensemble({&a, &b}, layout, "test");
+  dqn::ObservationHistory h(layout);  // the input the ensemble builds, rebuilt here
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  nn::Vector x, y;
+  int differs_from_a = 0, last = 1;
+  for (int i = 0; i < 200; ++i) {
+    const sim::Observation o{u(rng), u(rng), u(rng), u(rng), u(rng)};
+    const float* input = i == 0 ? h.reset(o) : h.push(o, last);
+    const float* qa = nn::q_values(a, input, x, y);
+    float q[3] = {qa[0], qa[1], qa[2]};
+    const float* qb = nn::q_values(b, input, x, y);
+    for (int k = 0; k < 3; ++k) q[k] += qb[k];
+    const int got = ensemble(o);
+    REQUIRE(got == int(std::max_element(q, q + 3) - q));
+    differs_from_a += got != nn::argmax_action(a, input, x, y);
+    last = got;
+  }
+  CHECK(differs_from_a > 0);  // the two networks disagree somewhere, so the sum matters
+  nn::Mlp wide({12, 16, 3});
+  CHECK_THROWS_AS(dqn::GreedyPolicy({&a, &wide}, layout, "test"), std::invalid_argument);
+}
+
 TEST_CASE("dqn: with the last action, each observation of the input is followed by the action that led to it") {
   auto obs = [](double v) { return sim::Observation{v, v + 0.1, v + 0.2, v + 0.3, v + 0.4}; };
   dqn::ObservationHistory h(dqn::InputLayout{3, true});
@@ -502,7 +530,7 @@ TEST_CASE("dqn: a run with an observation history records it, evaluates with it 
   CHECK_THROWS_AS(dqn::input_layout(wrong, net, "wrong.pb"), base::ConfigError);
   // eval of best.pb reproduces the score recorded during training (the history reset per episode).
   dqn::EnvironmentSource envs(whole.config.env);
-  CHECK(dqn::evaluate_policy(net, {3}, envs.evaluation(), whole.config.eval).score == Approx(best.score()).epsilon(1e-12));
+  CHECK(dqn::evaluate_policy({&net}, {3}, envs.evaluation(), whole.config.eval).score == Approx(best.score()).epsilon(1e-12));
 
   dqn::TrainOptions first = whole;
   first.run_dir = b;

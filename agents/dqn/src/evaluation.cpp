@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace pendulum::dqn {
 using env::kEvaluationRole;
@@ -52,26 +53,37 @@ const float* ObservationHistory::push(const sim::Observation& o, int action_befo
   return v_.data();
 }
 
-GreedyPolicy::GreedyPolicy(const nn::Mlp& net, InputLayout layout, const std::string& source)
-    : net_(net), history_(layout) {
-  // Callers take the layout from the checkpoint (input_layout, which checks it) or the run's
+GreedyPolicy::GreedyPolicy(Networks nets, InputLayout layout, const std::string& source)
+    : nets_(std::move(nets)), history_(layout) {
+  if (nets_.empty()) throw std::invalid_argument(source + ": a policy needs a network");
+  // Callers take the layout from the checkpoints (input_layout, which checks it) or the run's
   // configuration; a mismatch here is a programming error.
-  if (net.input_size() != layout.size())
-    throw std::invalid_argument(source + ": the network has " + std::to_string(net.input_size()) +
-                                " inputs, the input layout " + std::to_string(layout.size()));
+  for (const nn::Mlp* net : nets_)
+    if (net->input_size() != layout.size() || net->output_size() != nets_.front()->output_size())
+      throw std::invalid_argument(source + ": a network has " + std::to_string(net->input_size()) +
+                                  " inputs, the input layout " + std::to_string(layout.size()));
+  sum_.resize(nets_.front()->output_size());
 }
 
 int GreedyPolicy::operator()(const sim::Observation& o) {
   const float* input = fresh_ ? history_.reset(o) : history_.push(o, last_action_);
   fresh_ = false;
-  last_action_ = nn::argmax_action(net_, input, a_, b_);
+  if (nets_.size() == 1) {
+    last_action_ = nn::argmax_action(*nets_.front(), input, a_, b_);
+  } else {
+    sum_.setZero();
+    for (const nn::Mlp* net : nets_) sum_ += nn::ConstVectorMap(nn::q_values(*net, input, a_, b_), sum_.size());
+    Eigen::Index best = 0;
+    sum_.maxCoeff(&best);
+    last_action_ = int(best);
+  }
   return last_action_;
 }
 
-experiment::EvalResult evaluate_policy(const nn::Mlp& net, InputLayout layout, env::Environment& env,
+experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks) {
-  GreedyPolicy policy(net, layout, "evaluate_policy");
+  GreedyPolicy policy(nets, layout, "evaluate_policy");
   experiment::EvalHooks h = hooks;
   h.begin_episode = [&] {
     policy.begin_episode();
@@ -82,11 +94,11 @@ experiment::EvalResult evaluate_policy(const nn::Mlp& net, InputLayout layout, e
       env.plant().dt());
 }
 
-std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net, InputLayout layout,
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const Networks& nets, InputLayout layout,
                                                              const std::vector<experiment::PlantCase>& cases,
                                                              const env::EnvironmentSpec& nominal,
                                                              const experiment::EvalProtocol& protocol) {
-  GreedyPolicy policy(net, layout, "evaluate_policy_on_cases");
+  GreedyPolicy policy(nets, layout, "evaluate_policy_on_cases");
   return experiment::evaluate_cases(
       cases, nominal, protocol, [&](const sim::Observation& o) { return policy(o); },
       [&] { policy.begin_episode(); });

@@ -48,7 +48,7 @@ Selection score_selection(const nn::Mlp& net, const RunConfig& rc, const experim
   const auto& cases = rc.selection->cases();
   Selection s;
   s.plants.push_back(experiment::case_result(cases.front(), nominal, rc.task.episode_steps));
-  for (auto& c : evaluate_policy_on_cases(net, rc.dqn.input_layout(), {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
+  for (auto& c : evaluate_policy_on_cases({&net}, rc.dqn.input_layout(), {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
     s.plants.push_back(std::move(c));
   for (const auto& c : s.plants) {
     const double score = std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
@@ -165,7 +165,7 @@ TrainResult train(const TrainOptions& opt) {
   // With eval.selection, best.pb is the network whose worst plant of the selection is best, and
   // selection/robustness.csv is that network's report on it.
   auto evaluate_now = [&](std::int64_t due_step) {
-    const auto r = evaluate_policy(state.learner.online(), c.input_layout(), envs.evaluation(), rc.eval);
+    const auto r = evaluate_policy({&state.learner.online()}, c.input_layout(), envs.evaluation(), rc.eval);
     ++k.evaluations;
     folder->inference_rows(std::uint64_t(due_step), r);
     k.last_score = r.score;

@@ -57,6 +57,49 @@ dqn::RunConfig config_of_checkpoint(const v1::DqnCheckpoint& ck, const fs::path&
   }
 }
 
+// The networks of one checkpoint, or of several (an ensemble acting on the sum of their Q-values:
+// e.g. the best.pb of several seeds). They must share the input layout and the amplitude; the
+// first one's embedded configuration is the one used.
+struct LoadedPolicy {
+  std::vector<v1::DqnCheckpoint> checkpoints;
+  std::vector<nn::Mlp> networks;
+  dqn::InputLayout layout;
+  dqn::Networks nets() const {
+    dqn::Networks n;
+    for (const auto& net : networks) n.push_back(&net);
+    return n;
+  }
+  const v1::DqnCheckpoint& first() const { return checkpoints.front(); }
+  std::string describe(const std::vector<std::string>& paths) const {
+    if (paths.size() == 1) return fmt::format("{} (step {})", paths.front(), first().train_step());
+    return fmt::format("ensemble of {}", fmt::join(paths, " + "));
+  }
+};
+
+LoadedPolicy load_policy(const std::vector<std::string>& paths) {
+  LoadedPolicy p;
+  for (const auto& path : paths) {
+    p.checkpoints.push_back(dqn::read_checkpoint(path));
+    p.networks.push_back(dqn::network_from_proto(p.checkpoints.back().network(), path));
+    const dqn::InputLayout layout = dqn::input_layout(p.checkpoints.back(), p.networks.back(), path);
+    if (p.checkpoints.size() == 1) {
+      p.layout = layout;
+      continue;
+    }
+    const auto& first = p.first().observation();
+    if (layout.history != p.layout.history || layout.last_action != p.layout.last_action ||
+        p.networks.back().output_size() != p.networks.front().output_size())
+      throw base::ConfigError(fmt::format("{}: its input or output differs from {}'s: an ensemble needs networks of "
+                                          "one layout",
+                                          path, paths.front()));
+    if (p.checkpoints.back().observation().amplitude_v() != first.amplitude_v())
+      throw base::ConfigError(fmt::format("{}: trained at U = {} V, {} at {} V: an ensemble needs one amplitude", path,
+                                          p.checkpoints.back().observation().amplitude_v(), paths.front(),
+                                          first.amplitude_v()));
+  }
+  return p;
+}
+
 int cmd_train(const std::string& config, const std::string& run_dir, const std::string& resume,
               std::int64_t stop_after, const Common& common, const experiment::StopSignal& stop) {
   dqn::TrainOptions opt;
@@ -96,11 +139,11 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
   return 0;
 }
 
-int cmd_eval(const std::string& checkpoint, const std::string& config, std::vector<double> theta0_deg,
+int cmd_eval(const std::vector<std::string>& checkpoints, const std::string& config, std::vector<double> theta0_deg,
              const std::string& trajectory, bool json, const Common& common) {
-  const auto ck = dqn::read_checkpoint(checkpoint);
-  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
-  const dqn::InputLayout layout = dqn::input_layout(ck, net, checkpoint);
+  const LoadedPolicy policy = load_policy(checkpoints);
+  const auto& ck = policy.first();
+  const std::string& checkpoint = checkpoints.front();
   dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn eval", fs::path(checkpoint).parent_path());
   experiment::EvalProtocol protocol = rc.eval;
@@ -112,7 +155,7 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
   experiment::EvalHooks hooks;
   if (!trajectory.empty()) hooks.trajectory = [&](const experiment::TrajectoryRow& r) { rows.push_back(r); };
   dqn::EnvironmentSource envs(rc.env);
-  const auto result = dqn::evaluate_policy(net, layout, envs.evaluation(), protocol, hooks);
+  const auto result = dqn::evaluate_policy(policy.nets(), policy.layout, envs.evaluation(), protocol, hooks);
   if (!trajectory.empty()) experiment::write_trajectory_csv(trajectory, rows);
   const auto& results = result.episodes;
   const double score = result.score;
@@ -127,33 +170,35 @@ int cmd_eval(const std::string& checkpoint, const std::string& config, std::vect
     for (size_t e = 0; e < results.size(); ++e)
       fmt::print("{:>3}  {:>8.3f}°  {:>8.4f}  {:>6}\n", e, results[e].theta0 * 180.0 / M_PI,
                  results[e].normalised_return, results[e].length);
-    fmt::print("score {:.4f} (mean normalised return of {} greedy episodes; checkpoint from step {}, U = {} V)\n",
-               score, results.size(), ck.train_step(), envs.evaluation().plant().amplitude());
+    fmt::print("score {:.4f} (mean normalised return of {} greedy episodes; {}, U = {} V)\n", score,
+               results.size(),
+               checkpoints.size() == 1 ? fmt::format("checkpoint from step {}", ck.train_step())
+                                       : fmt::format("ensemble of {} checkpoints", checkpoints.size()),
+               envs.evaluation().plant().amplitude());
   }
   return 0;
 }
 
-int cmd_robustness(const std::string& checkpoint, const std::string& config, const std::string& grid,
+int cmd_robustness(const std::vector<std::string>& checkpoints, const std::string& config, const std::string& grid,
                    const std::string& out, std::string label, const Common& common) {
-  const auto ck = dqn::read_checkpoint(checkpoint);
-  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
-  const dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
-  const auto results = dqn::evaluate_policy_on_cases(net, dqn::input_layout(ck, net, checkpoint),
+  const LoadedPolicy policy = load_policy(checkpoints);
+  const dqn::RunConfig rc = config_of_checkpoint(policy.first(), checkpoints.front(), config, common);
+  const auto results = dqn::evaluate_policy_on_cases(policy.nets(), policy.layout,
                                                       experiment::load_robustness_grid(grid).cases(), rc.env, rc.eval);
-  if (label.empty()) label = fmt::format("{} (step {})", checkpoint, ck.train_step());
+  if (label.empty()) label = policy.describe(checkpoints);
   experiment::write_robustness_report(out, results, label);
   fmt::print("{}", experiment::robustness_markdown(results, label));
   return 0;
 }
 
-int cmd_run(const std::string& checkpoint, const std::string& config, int episodes, const Common& common,
-            const experiment::StopSignal& stop) {
-  const auto ck = dqn::read_checkpoint(checkpoint);
-  const nn::Mlp net = dqn::network_from_proto(ck.network(), checkpoint);
-  dqn::RunConfig rc = config_of_checkpoint(ck, checkpoint, config, common);
+int cmd_run(const std::vector<std::string>& checkpoints, const std::string& config, int episodes,
+            const Common& common, const experiment::StopSignal& stop) {
+  const LoadedPolicy loaded = load_policy(checkpoints);
+  const std::string& checkpoint = checkpoints.front();
+  dqn::RunConfig rc = config_of_checkpoint(loaded.first(), checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
-  dqn::GreedyPolicy policy(net, dqn::input_layout(ck, net, checkpoint), checkpoint);
+  dqn::GreedyPolicy policy(loaded.nets(), loaded.layout, checkpoint);
   auto env = env::make_environment(rc.env);
   std::vector<double> inference_us, period_ms, returns;
   std::vector<int> lengths;
@@ -226,7 +271,7 @@ int main(int argc, char** argv) {
                   "(default: env.endpoint of the configuration, usually local)");
   };
 
-  std::string config, run_dir, resume, checkpoint, trajectory;
+  std::string config, run_dir, resume, trajectory;
   std::int64_t stop_after = -1;
   auto* train = app.add_subcommand("train", "train and write a run folder");
   train->add_option("--config", config,
@@ -245,10 +290,14 @@ int main(int argc, char** argv) {
                 "Example: pendulum-dqn train --config config/dqn-paper.yaml --run-dir runs/paper-12V "
                 "--env tcp://127.0.0.1:10010");
 
+  std::vector<std::string> checkpoints;
+  const std::string checkpoint_help =
+      "RUN/best.pb (the best network) or RUN/last.pb; repeated (--checkpoint A --checkpoint B): an ensemble "
+      "acting on the sum of the networks' Q-values (one input layout and U), with the first one's configuration";
   std::vector<double> theta0_deg;
   bool json = false;
   auto* eval = app.add_subcommand("eval", "run the paper's evaluation protocol on a checkpoint");
-  eval->add_option("--checkpoint", checkpoint, "RUN/best.pb (the best network) or RUN/last.pb")->required();
+  eval->add_option("--checkpoint", checkpoints, checkpoint_help)->required()->allow_extra_args(false);
   eval->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
   eval->add_option("--theta0-deg", theta0_deg,
                    "start angles [deg], comma-separated (default: the protocol's, eval.theta0_deg)")
@@ -260,7 +309,7 @@ int main(int argc, char** argv) {
 
   int episodes = 1;
   auto* run = app.add_subcommand("run", "drive the daemon in real time with the greedy policy");
-  run->add_option("--checkpoint", checkpoint, "RUN/best.pb (the best network) or RUN/last.pb")->required();
+  run->add_option("--checkpoint", checkpoints, checkpoint_help)->required()->allow_extra_args(false);
   run->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
   run->add_option("--episodes", episodes, "episodes to run (from the task's reset)")
       ->check(CLI::PositiveNumber)
@@ -270,11 +319,11 @@ int main(int argc, char** argv) {
 
   std::string grid, out, label;
   auto* robust = app.add_subcommand("robustness", "the evaluation protocol on a grid of mismatched plants");
-  robust->add_option("--checkpoint", checkpoint, "best.pb or last.pb")->required();
+  robust->add_option("--checkpoint", checkpoints, checkpoint_help)->required()->allow_extra_args(false);
   robust->add_option("--config", config, "configuration (default: the one stored in the checkpoint)");
   robust->add_option("--grid", grid, "grid YAML (default: each parameter x0.8/x1.2, delay, noise, starts)");
   robust->add_option("--out", out, "folder for robustness.csv and robustness.md")->required();
-  robust->add_option("--label", label, "the table's title (default: the checkpoint)");
+  robust->add_option("--label", label, "the table's title (default: the checkpoint and its step, or the ensemble's files)");
   add_common(robust);
   robust->footer("Example: pendulum-dqn robustness --checkpoint runs/paper-12V/best.pb --out runs/paper-12V/robustness");
 
@@ -298,9 +347,9 @@ int main(int argc, char** argv) {
   if (*train || *run) stop.emplace();
   return base::run_program("pendulum-dqn", [&] {
     if (*train) return cmd_train(config, run_dir, resume, stop_after, common, *stop);
-    if (*eval) return cmd_eval(checkpoint, config, theta0_deg, trajectory, json, common);
-    if (*run) return cmd_run(checkpoint, config, episodes, common, *stop);
-    if (*robust) return cmd_robustness(checkpoint, config, grid, out, label, common);
+    if (*eval) return cmd_eval(checkpoints, config, theta0_deg, trajectory, json, common);
+    if (*run) return cmd_run(checkpoints, config, episodes, common, *stop);
+    if (*robust) return cmd_robustness(checkpoints, config, grid, out, label, common);
     fmt::print("{}\n", dqn::run_bench(bench_opt));
     return 0;
   });

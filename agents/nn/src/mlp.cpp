@@ -344,7 +344,7 @@ void MlpWorkspace::backward(const Mlp& net, int n, Mlp& grad) {
     backward_fused(net, n, grad);
 }
 
-int argmax_action(const Mlp& net, const float* observation, Vector& a, Vector& b) {
+const float* q_values(const Mlp& net, const float* observation, Vector& a, Vector& b) {
   const int L = net.layer_count();
   const int widest = *std::max_element(net.sizes().begin(), net.sizes().end());
   if (a.size() < widest) a.resize(widest);  // first call only
@@ -359,8 +359,12 @@ int argmax_action(const Mlp& net, const float* observation, Vector& a, Vector& b
     if (l + 1 < L) out->head(rows) = out->head(rows).cwiseMax(0.0f);
     std::swap(in, out);
   }
+  return in->data();
+}
+
+int argmax_action(const Mlp& net, const float* observation, Vector& a, Vector& b) {
   Eigen::Index best = 0;
-  in->head(net.output_size()).maxCoeff(&best);
+  ConstVectorMap(q_values(net, observation, a, b), net.output_size()).maxCoeff(&best);
   return int(best);
 }
 

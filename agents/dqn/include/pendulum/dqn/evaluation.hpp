@@ -55,30 +55,35 @@ class ObservationHistory {
   std::vector<float> v_;
 };
 
-// The greedy policy of `net` (argmax over its Q-values) on the observations it was given, as
-// inputs of `layout`; begin_episode() before each episode, so that its first observation fills the
-// history. Throws std::invalid_argument naming `source` if the network's input is not the layout's.
+// The networks a greedy policy acts with: one, or an ensemble (several networks of the same input
+// layout, e.g. the best.pb of several seeds) that acts on the sum of their Q-values.
+using Networks = std::vector<const nn::Mlp*>;
+
+// The greedy policy of `nets` (argmax over the summed Q-values; with one network, its own argmax)
+// on the observations it was given, as inputs of `layout`; begin_episode() before each episode,
+// so that its first observation fills the history. Throws std::invalid_argument naming `source`
+// if a network's input is not the layout's.
 class GreedyPolicy {
  public:
-  GreedyPolicy(const nn::Mlp& net, InputLayout layout, const std::string& source);
+  GreedyPolicy(Networks nets, InputLayout layout, const std::string& source);
   int operator()(const sim::Observation& o);
   void begin_episode() { fresh_ = true; }
 
  private:
-  const nn::Mlp& net_;
+  Networks nets_;
   ObservationHistory history_;
-  nn::Vector a_, b_;
+  nn::Vector a_, b_, sum_;
   bool fresh_ = true;
   int last_action_ = 1;
 };
 
 // The protocol's greedy episodes of `net` (argmax over its Q-values) on inputs of `layout`.
-experiment::EvalResult evaluate_policy(const nn::Mlp& net, InputLayout layout, env::Environment& env,
+experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks = {});
 
 // The same greedy policy on each plant of `cases` around `nominal` (experiment::evaluate_cases).
-std::vector<experiment::CaseResult> evaluate_policy_on_cases(const nn::Mlp& net, InputLayout layout,
+std::vector<experiment::CaseResult> evaluate_policy_on_cases(const Networks& nets, InputLayout layout,
                                                              const std::vector<experiment::PlantCase>& cases,
                                                              const env::EnvironmentSpec& nominal,
                                                              const experiment::EvalProtocol& protocol);

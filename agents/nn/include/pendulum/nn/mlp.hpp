@@ -102,8 +102,11 @@ class MlpWorkspace {
   Matrix input_grad_;
 };
 
-// The greedy action of one observation without a workspace (the `run` loop, evaluation).
-// Allocation-free once the two buffers have been sized (by the first call).
+// The Q-values of one observation without a workspace (the `run` loop, evaluation): the network's
+// outputs, in one of the two buffers. Allocation-free once the buffers have been sized (by the
+// first call).
+const float* q_values(const Mlp& net, const float* observation, Vector& buffer_a, Vector& buffer_b);
+// The greedy action of one observation (the first of equal maxima), as q_values.
 int argmax_action(const Mlp& net, const float* observation, Vector& buffer_a, Vector& buffer_b);
 
 }  // namespace pendulum::nn
