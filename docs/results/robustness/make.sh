@@ -195,12 +195,13 @@ for s in 1 2 3 4; do
 done
 train fast-rand-omega75-hist16-act-sel-lr3e4-600k "${act16[@]}" --set dqn.total_timesteps=600000 \
   --set dqn.learning_rate=3e-4 --set 'model.randomize.omega=[0.75,1.2]' --set "$sel"
-# Controls: the learning rate alone (no last action), and the 256x256 network at 3e-4.
+# Controls: the learning rate alone (no last action); and the 256x256 network at 3e-4, four seeds.
 for s in 1 2; do
-  sfx=$([ $s = 1 ] || echo -s$s)
-  train fast-rand-hist16-sel-lr3e4-600k$sfx "${rand16[@]}" --set dqn.total_timesteps=600000 --set dqn.learning_rate=3e-4 \
-    --set seed=$s --set "$sel"
-  train fast-rand-hist16-act-sel-lr3e4-net256-600k$sfx "${act16[@]}" --set dqn.total_timesteps=600000 \
+  train fast-rand-hist16-sel-lr3e4-600k$([ $s = 1 ] || echo -s$s) "${rand16[@]}" --set dqn.total_timesteps=600000 \
+    --set dqn.learning_rate=3e-4 --set seed=$s --set "$sel"
+done
+for s in 1 2 3 4; do
+  train fast-rand-hist16-act-sel-lr3e4-net256-600k$([ $s = 1 ] || echo -s$s) "${act16[@]}" --set dqn.total_timesteps=600000 \
     --set dqn.learning_rate=3e-4 --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$sel"
 done
 # Seeds 1 and 2 of the 600 000-step runs continued to 1 200 000 (constant epsilon: the same as a
@@ -221,10 +222,17 @@ for n in fast-rand-hist16-act-sel fast-rand-hist16-act-sel-s2 fast-rand-hist16-a
     fast-rand-hist16-act-sel-lr3e4-600k-s4 fast-rand-omega75-hist16-act-sel-lr3e4-600k \
     fast-rand-hist16-act-sel-lr3e4-1200k fast-rand-hist16-act-sel-lr3e4-1200k-s2 fast-rand-hist16-sel-lr3e4-600k \
     fast-rand-hist16-sel-lr3e4-600k-s2 fast-rand-hist16-act-sel-lr3e4-net256-600k \
-    fast-rand-hist16-act-sel-lr3e4-net256-600k-s2; do
+    fast-rand-hist16-act-sel-lr3e4-net256-600k-s2 fast-rand-hist16-act-sel-lr3e4-net256-600k-s3 \
+    fast-rand-hist16-act-sel-lr3e4-net256-600k-s4; do
   grid $n --set task.measurement_noise_sigma_theta=0
 done
-cp "$runs/fast-rand-hist16-act-sel-lr3e4-600k/best.pb" "$out/fast-rand-hist16-act-sel-lr3e4-600k/best.pb"
+for n in fast-rand-hist16-act-sel-lr3e4-600k fast-rand-hist16-act-sel-lr3e4-net256-600k \
+    fast-rand-hist16-act-sel-lr3e4-net256-600k-s4; do
+  cp "$runs/$n/best.pb" "$out/$n/best.pb"
+done
+# Ensembles (the sum of the networks' Q-values) of 1-3 of the eight lr 3e-4 policies.
+/usr/bin/python3 "$out/ensembles.py" --dqn "$dqn" --runs "$runs" --out "$out/ensembles.csv" --max-size 3 \
+  fast-rand-hist16-act-sel-lr3e4-600k{,-s2,-s3,-s4} fast-rand-hist16-act-sel-lr3e4-net256-600k{,-s2,-s3,-s4}
 
 /usr/bin/python3 scripts/plot_robustness.py --run "nominal (100k)=$runs/fast-nominal/robustness" \
   --run "randomised (100k)=$runs/fast-randomized/robustness" \
@@ -254,4 +262,6 @@ cp "$runs/fast-rand-hist16-act-sel-lr3e4-600k/best.pb" "$out/fast-rand-hist16-ac
   --run "+ last action, lr 3e-4 (600k)=$out/fast-rand-hist16-act-sel-lr3e4-600k" \
   --run "+ last action, lr 3e-4 (600k), seed 2=$out/fast-rand-hist16-act-sel-lr3e4-600k-s2" \
   --run "lr 3e-4 without the last action (600k)=$out/fast-rand-hist16-sel-lr3e4-600k" \
+  --run "+ last action, lr 3e-4, 256×256 (600k)=$out/fast-rand-hist16-act-sel-lr3e4-net256-600k" \
+  --run "+ last action, lr 3e-4, 256×256 (600k), seed 4=$out/fast-rand-hist16-act-sel-lr3e4-net256-600k-s4" \
   --out "$out/fifth-round.png" --table "$out/fifth-round.md" --csv "$out/fifth-round.csv" --target 0.85
