@@ -5,7 +5,7 @@
 
 RUN names folders under --runs with a best.pb (same input layout). Each ensemble (`pendulum-dqn
 robustness --checkpoint A/best.pb --checkpoint B/best.pb ...`, the sum of the networks' Q-values)
-is scored on the clean plant on validation-grid.yaml and on the default (test) grid. One CSV row per
+is scored on the clean plant on validation-grid-rest.yaml and on the default (test) grid. One CSV row per
 ensemble, in the order a choice made without the test grid would rank them: fewest validation plants
 below 0.85, then the best worst validation plant.
 """
@@ -42,7 +42,7 @@ def main():
     with tempfile.TemporaryDirectory() as work:
         for k in range(1, a.max_size + 1):
             for combo in itertools.combinations(a.members, k):
-                v = scores(a.dqn, a.runs, combo, os.path.join(HERE, "validation-grid.yaml"), work)
+                v = scores(a.dqn, a.runs, combo, os.path.join(HERE, "validation-grid-rest.yaml"), work)
                 t = scores(a.dqn, a.runs, combo, None, work)
                 below = [r for r in t[1:] if float(r["score"]) < 0.85]
                 rows.append({
