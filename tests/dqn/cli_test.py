@@ -87,18 +87,25 @@ check(py.returncode == 0 and " 0 differ" in py.stdout, "python greedy actions ma
 # An observation history (dqn.observation_history = 3): the checkpoint says so, the Python reader
 # stacks the recorded states as the C++ policy does (and a reader that ignores the history does
 # not), and the robustness grid's nominal plant scores what eval scores (a reset per episode).
-rh = os.path.join(a.work, "run-history")
-run("train", "--config", tiny, "--run-dir", rh, "--set", "dqn.total_timesteps=2000", "--set", "dqn.observation_history=3")
-best_h = os.path.join(rh, "best.pb")
-traj_h = os.path.join(a.work, "traj-history.csv")
-ev_h = json.loads(run("eval", "--checkpoint", best_h, "--json", "--trajectory", traj_h).stdout)
-check(abs(ev_h["score"] - json.load(open(os.path.join(rh, "summary.json")))["best_score"]) < 1e-8,
-      "eval score of a history checkpoint equals its best_score")
-py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best_h,
-                     "--proto-dir", a.python_proto, "--trajectory", traj_h], capture_output=True, text=True)
-print(py.stdout, py.stderr)
-check(py.returncode == 0 and " 0 differ" in py.stdout and "the last 3 observations" in py.stdout,
-      "python greedy actions of a history checkpoint match C++")
+def train_eval_reread(name, sets, kind, reader_says):
+    """Trains tiny.yaml with `sets`; eval of best.pb reproduces best_score and the Python reader
+    picks the C++ actions along eval's trajectory. Returns (best.pb, trajectory, eval's JSON)."""
+    rd = os.path.join(a.work, name)
+    run("train", "--config", tiny, "--run-dir", rd, "--set", "dqn.total_timesteps=2000", *sets)
+    best_pb, traj_csv = os.path.join(rd, "best.pb"), os.path.join(a.work, f"traj-{name}.csv")
+    ev = json.loads(run("eval", "--checkpoint", best_pb, "--json", "--trajectory", traj_csv).stdout)
+    check(abs(ev["score"] - json.load(open(os.path.join(rd, "summary.json")))["best_score"]) < 1e-8,
+          f"eval score of a {kind} checkpoint equals its best_score")
+    py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best_pb,
+                         "--proto-dir", a.python_proto, "--trajectory", traj_csv], capture_output=True, text=True)
+    print(py.stdout, py.stderr)
+    check(py.returncode == 0 and " 0 differ" in py.stdout and reader_says in py.stdout,
+          f"python greedy actions of a {kind} checkpoint match C++")
+    return best_pb, traj_csv, ev
+
+
+best_h, traj_h, ev_h = train_eval_reread("run-history", ["--set", "dqn.observation_history=3"], "history",
+                                         "the last 3 observations")
 sys.path.insert(0, os.path.join(a.source, "scripts"))
 import dqn_checkpoint  # noqa: E402
 pol = dqn_checkpoint.load(best_h, a.python_proto)
@@ -116,19 +123,10 @@ check(abs(float(nominal["score"]) - ev_h["score"]) < 1e-6, "robustness nominal s
 # so, the Python reader rebuilds each input from the recorded states and actions as the C++ policy
 # does, eval reproduces best_score through the tool, and a reader that puts 0 V as every last
 # action differs (so the comparison sees the actions).
-ra = os.path.join(a.work, "run-last-action")
-run("train", "--config", tiny, "--run-dir", ra, "--set", "dqn.total_timesteps=2000", "--set", "dqn.observation_history=2",
-    "--set", "dqn.observe_last_action=true")
-best_a = os.path.join(ra, "best.pb")
-traj_a = os.path.join(a.work, "traj-last-action.csv")
-ev_a = json.loads(run("eval", "--checkpoint", best_a, "--json", "--trajectory", traj_a).stdout)
-check(abs(ev_a["score"] - json.load(open(os.path.join(ra, "summary.json")))["best_score"]) < 1e-8,
-      "eval score of a last-action checkpoint equals its best_score")
-py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best_a,
-                     "--proto-dir", a.python_proto, "--trajectory", traj_a], capture_output=True, text=True)
-print(py.stdout, py.stderr)
-check(py.returncode == 0 and " 0 differ" in py.stdout and "each with the last action" in py.stdout,
-      "python greedy actions of a last-action checkpoint match C++")
+best_a, traj_a, ev_a = train_eval_reread(
+    "run-last-action", ["--set", "dqn.observation_history=2", "--set", "dqn.observe_last_action=true"], "last-action",
+    "each with the last action")
+ra = os.path.dirname(best_a)
 pol = dqn_checkpoint.load(best_a, a.python_proto)
 check(pol.last_action and pol.history == 2 and pol.sizes[0] == 12, "the reader sees 2 slots of 6 inputs")
 names = list(pol.message.observation.names)
