@@ -48,7 +48,8 @@ Selection score_selection(const nn::Mlp& net, const RunConfig& rc, const experim
   const auto& cases = rc.selection->cases();
   Selection s;
   s.plants.push_back(experiment::case_result(cases.front(), nominal, rc.task.episode_steps));
-  for (auto& c : evaluate_policy_on_cases({&net}, rc.dqn.input_layout(), {cases.begin() + 1, cases.end()}, rc.env, rc.eval))
+  const std::vector<experiment::PlantCase> mismatched(cases.begin() + 1, cases.end());
+  for (auto& c : evaluate_policy_on_cases({&net}, rc.dqn.input_layout(), mismatched, rc.env, rc.eval))
     s.plants.push_back(std::move(c));
   for (const auto& c : s.plants) {
     const double score = std::isnan(c.result.score) ? -std::numeric_limits<double>::infinity() : c.result.score;
@@ -80,7 +81,7 @@ TrainResult train(const TrainOptions& opt) {
     if (ck.kind() != "last") throw std::runtime_error(last_pb.string() + ": not a resumable (last) checkpoint");
     // The network's input is fixed for a run (two layouts can even have the same size).
     const InputLayout was = input_layout(ck, network_from_proto(ck.network(), last_pb.string()), last_pb.string());
-    if (was.history != c.observation_history || was.last_action != c.observe_last_action)
+    if (was != c.input_layout())
       throw base::ConfigError(fmt::format(
           "{}: dqn.observation_history / dqn.observe_last_action ({} / {}) differ from the run's ({} / {}): the "
           "network's input is fixed for a run; resume without changing them, or start a new run",

@@ -87,8 +87,7 @@ LoadedPolicy load_policy(const std::vector<std::string>& paths) {
       continue;
     }
     const auto& first = p.first().observation();
-    if (layout.history != p.layout.history || layout.last_action != p.layout.last_action ||
-        p.networks.back().output_size() != p.networks.front().output_size())
+    if (layout != p.layout || p.networks.back().output_size() != p.networks.front().output_size())
       throw base::ConfigError(fmt::format("{}: its input or output differs from {}'s: an ensemble needs networks of "
                                           "one layout",
                                           path, paths.front()));

@@ -28,6 +28,7 @@ struct InputLayout {
   bool last_action = false;
   int slot() const { return sim::kObservationSize + (last_action ? 1 : 0); }
   int size() const { return history * slot(); }
+  bool operator==(const InputLayout&) const = default;
 };
 
 enum class TrainFrequencyUnit { step, episode };
