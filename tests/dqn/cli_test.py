@@ -76,7 +76,9 @@ with open(traj) as f:
     header = f.readline().strip()
 check(header == "episode_index,theta0,step,t,x,xdot,theta,thetadot,action,voltage,reward", "trajectory header")
 p = run("eval", "--checkpoint", best, "--theta0-deg", "0,5,170")
-check("score" in p.stdout and p.stdout.count("\n") == 5, "eval with custom start angles prints 3 episodes")
+# The header, three episodes, the score and what the policy does from rest.
+check("score" in p.stdout and p.stdout.count("\n") == 6 and "from rest" in p.stdout,
+      "eval with custom start angles prints 3 episodes")
 
 # The Python reader's greedy actions equal the C++ ones along the recorded trajectory.
 py = subprocess.run(["/usr/bin/python3", os.path.join(a.source, "scripts", "dqn_checkpoint.py"), best,
@@ -145,6 +147,28 @@ check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the e
 p = run("eval", "--checkpoint", best_a, "--checkpoint", best, expect=2)
 check("an ensemble needs networks of one layout" in p.stderr and "best.pb" in p.stderr,
       "an ensemble of two input layouts is refused naming the file")
+# The start from exact rest, on two committed policies of the robustness report: eval's
+# starts_from_rest agrees with an episode from theta0 = 0 without measurement noise (seed 4 of
+# the 256x256 recipe takes 0 V there and nothing ever moves; seed 6 starts), and run warns.
+for name, starts in (("fast-rand-hist16-act-sel-lr3e4-net256-600k-s4", False),
+                     ("fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6", True)):
+    pb = os.path.join(a.source, "docs", "results", "robustness", name, "best.pb")
+    rest_csv = os.path.join(a.work, f"rest-{starts}.csv")
+    p = run("eval", "--checkpoint", pb, "--json", "--theta0-deg", "0", "--trajectory", rest_csv,
+            "--set", "task.measurement_noise_sigma_theta=0")
+    ev_r = json.loads(p.stdout)
+    with open(rest_csv) as f:
+        steps = [r for r in csv.DictReader(f) if int(r["step"]) > 0]
+    still = all(float(r[k]) == 0.0 for r in steps for k in ("x", "xdot", "theta", "thetadot", "voltage"))
+    check(ev_r["starts_from_rest"] is starts and ev_r["rest_action"] == int(steps[0]["action"]) - 1,
+          f"eval's starts_from_rest = {starts} and its rest action is the episode's first ({name})")
+    check(still is not starts and len(steps) == 800, f"from rest the episode {'moves' if starts else 'never moves'}")
+    p = run("eval", "--checkpoint", pb)
+    check(("never starts" in p.stdout) is not starts, "eval's table says whether it starts from rest")
+p = run("run", "--checkpoint", pb.replace("selrest", "sel").replace("-s6", "-s4"), "--episodes", "1",
+        "--set", "task.episode_steps=5")
+check("never starts" in p.stderr, "run warns before running a policy that never starts from rest")
+
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-a"), "--set", "dqn.observe_last_action=maybe",
         expect=2)
 check("dqn.observe_last_action" in p.stderr, "a non-boolean observe_last_action is refused naming the key")

@@ -80,6 +80,11 @@ int GreedyPolicy::operator()(const sim::Observation& o) {
   return last_action_;
 }
 
+int action_at_rest(const Networks& nets, InputLayout layout) {
+  GreedyPolicy policy(nets, layout, "action_at_rest");
+  return experiment::action_at_rest(policy);
+}
+
 experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,
                                        const experiment::EvalHooks& hooks) {

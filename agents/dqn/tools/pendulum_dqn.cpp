@@ -135,6 +135,8 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
+  const LoadedPolicy best = load_policy({(opt.run_dir / "best.pb").string()});
+  fmt::print("best.pb: {}\n", experiment::describe_rest_start(dqn::action_at_rest(best.nets(), best.layout)));
   return 0;
 }
 
@@ -158,12 +160,15 @@ int cmd_eval(const std::vector<std::string>& checkpoints, const std::string& con
   if (!trajectory.empty()) experiment::write_trajectory_csv(trajectory, rows);
   const auto& results = result.episodes;
   const double score = result.score;
+  const int rest = dqn::action_at_rest(policy.nets(), policy.layout);
   if (json) {
     std::string eps;
     for (const auto& r : results)
       eps += fmt::format("{}{{\"theta0\": {:.9g}, \"return\": {:.9g}, \"length\": {}}}", eps.empty() ? "" : ", ",
                          r.theta0, r.normalised_return, r.length);
-    fmt::print("{{\"score\": {:.9g}, \"train_step\": {}, \"episodes\": [{}]}}\n", score, ck.train_step(), eps);
+    fmt::print("{{\"score\": {:.9g}, \"train_step\": {}, \"episodes\": [{}], \"rest_action\": {}, "
+               "\"starts_from_rest\": {}}}\n",
+               score, ck.train_step(), eps, rest - 1, experiment::starts_from_rest(rest));
   } else {
     fmt::print("{:>3}  {:>9}  {:>8}  {:>6}\n", "#", "theta0", "return", "length");
     for (size_t e = 0; e < results.size(); ++e)
@@ -174,6 +179,7 @@ int cmd_eval(const std::vector<std::string>& checkpoints, const std::string& con
                checkpoints.size() == 1 ? fmt::format("checkpoint from step {}", ck.train_step())
                                        : fmt::format("ensemble of {} checkpoints", checkpoints.size()),
                envs.evaluation().plant().amplitude());
+    fmt::print("{}\n", experiment::describe_rest_start(rest));
   }
   return 0;
 }
@@ -197,6 +203,8 @@ int cmd_run(const std::vector<std::string>& checkpoints, const std::string& conf
   dqn::RunConfig rc = config_of_checkpoint(loaded.first(), checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
+  if (const int rest = dqn::action_at_rest(loaded.nets(), loaded.layout); !experiment::starts_from_rest(rest))
+    fmt::print(stderr, "{}\n", experiment::describe_rest_start(rest));
   dqn::GreedyPolicy policy(loaded.nets(), loaded.layout, checkpoint);
   auto env = env::make_environment(rc.env);
   std::vector<double> inference_us, period_ms, returns;

@@ -73,4 +73,13 @@ EvalProtocol read_eval_protocol(base::ConfigSection e, EvalKeys keys) {
   return p;
 }
 
+std::string describe_rest_start(int action_at_rest) {
+  if (starts_from_rest(action_at_rest))
+    return fmt::format("from rest (x = xdot = theta = thetadot = 0) the greedy action is {}U: the policy starts",
+                       action_at_rest == 0 ? "-" : "+");
+  return "warning: from rest (x = xdot = theta = thetadot = 0) the greedy action is 0 V: the policy never starts "
+         "(nothing moves, so its input never changes; a pendulum hanging still reads exactly that on the rig). "
+         "Choose another checkpoint, e.g. with eval.selection starting from rest (docs/robustness.md).";
+}
+
 }  // namespace pendulum::experiment

@@ -201,6 +201,8 @@ int cmd_train(const TrainArgs& a) {
   log.line(p.wall_s, fmt::format("done: {} episodes, {} steps in {:.1f} s ({:.3g} steps/s); best score {:.4f} at "
                                  "step {}, final {:.4f}", p.episode, p.steps, p.wall_s, rate, p.best_score,
                                  p.best_step, p.last_score));
+  const int rest = experiment::action_at_rest([&](const sim::Observation& o) { return agent.greedy(o); });
+  log.line(p.wall_s, "the final table: " + experiment::describe_rest_start(rest));
   experiment::Json summary;
   summary.set("agent", std::string("qlearning"))
       .set("best_score", p.best_score)
@@ -298,7 +300,10 @@ int cmd_eval(const EvalArgs& a) {
       .set("theta0", thetas)
       .set("returns", returns)
       .set("lengths", lengths);
+  const int rest = experiment::action_at_rest([&](const sim::Observation& o) { return agent.greedy(o); });
+  out.set("rest_action", std::int64_t(rest - 1)).set("starts_from_rest", experiment::starts_from_rest(rest));
   std::fputs(out.text().c_str(), stdout);
+  if (!experiment::starts_from_rest(rest)) fmt::print(stderr, "{}\n", experiment::describe_rest_start(rest));
   if (!a.out.empty()) experiment::write_inference_csv(a.out, agent.progress().steps, r);
   if (!a.trajectory.empty()) experiment::write_trajectory_csv(a.trajectory, rows);
   return 0;

@@ -77,6 +77,9 @@ class GreedyPolicy {
   int last_action_ = 1;
 };
 
+// experiment::action_at_rest of the greedy policy of `nets`: 1 (0 V) means it never starts from rest.
+int action_at_rest(const Networks& nets, InputLayout layout);
+
 // The protocol's greedy episodes of `net` (argmax over its Q-values) on inputs of `layout`.
 experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,
                                        const experiment::EvalProtocol& protocol,

@@ -10,8 +10,11 @@
 #include <functional>
 #include <vector>
 
+#include <string>
+
 #include "pendulum/base/config.hpp"
 #include "pendulum/sim/state.hpp"
+#include "pendulum/sim/task.hpp"
 
 namespace pendulum::experiment {
 
@@ -118,5 +121,19 @@ EvalResult evaluate(Env& env, const EvalProtocol& protocol, int episode_steps, P
   }
   return r;
 }
+
+// The start from exact rest, x = ẋ = θ = θ̇ = 0: the daemon's reset, and what the rig's encoders
+// read with the pendulum hanging still (the protocol above never starts there). Under 0 V nothing
+// moves from rest (no force acts on cart or pendulum), so the observation never changes, and
+// neither does a greedy policy's action: a policy whose action at rest is 0 V never starts.
+// `policy` as for `evaluate`, fresh (at an episode's start); returns its action index there
+// (0 = -U, 1 = 0 V, 2 = +U).
+template <class Policy>
+int action_at_rest(Policy&& policy) {
+  return policy(sim::observe_exact(sim::State{}));
+}
+inline bool starts_from_rest(int action_at_rest) { return action_at_rest != 1; }
+// One line for a command's output saying what `action_at_rest` means (a warning if it never starts).
+std::string describe_rest_start(int action_at_rest);
 
 }  // namespace pendulum::experiment
