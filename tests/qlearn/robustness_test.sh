@@ -20,6 +20,18 @@ grep -q '| omega x1.2 |' "$tmp/rob/robustness.md" || fail "markdown table"
 score=$("$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" | /usr/bin/python3 -c 'import json,sys; print("%.6f" % json.load(sys.stdin)["score"])')
 nominal=$(awk -F, '$2 == "nominal" { print $3 }' "$csv")
 [ "$score" = "$nominal" ] || fail "nominal case $nominal, eval $score"
+# From exact rest (theta0 = 0, no measurement noise) the episode's first action is eval's
+# rest_action, and the cart moves exactly when eval says the table starts from rest.
+"$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" --trajectory "$tmp/rest.csv" --set 'eval.theta0_deg=[0,0]' \
+  --set eval.episodes=1 --set task.measurement_noise_sigma_theta=0 > "$tmp/rest.json"
+/usr/bin/python3 - "$tmp/rest.json" "$tmp/rest.csv" <<'PY' || fail "eval's starts_from_rest disagrees with the episode from rest"
+import csv, json, sys
+ev = json.load(open(sys.argv[1]))
+steps = [r for r in csv.DictReader(open(sys.argv[2])) if int(r["step"]) > 0]
+moved = any(float(r[k]) != 0.0 for r in steps for k in ("x", "xdot", "theta", "thetadot"))
+print(ev["rest_action"], ev["starts_from_rest"], steps[0]["action"], moved)
+sys.exit(not (ev["rest_action"] == int(steps[0]["action"]) - 1 and ev["starts_from_rest"] == moved))
+PY
 # The mismatched plants make a difference somewhere.
 [ "$(awk -F, 'NR > 1 { print $3 }' "$csv" | sort -u | wc -l)" -gt 1 ] || fail "every plant scores the same"
 

@@ -78,8 +78,8 @@ std::string describe_rest_start(int action_at_rest) {
     return fmt::format("from rest (x = xdot = theta = thetadot = 0) the greedy action is {}U: the policy starts",
                        action_at_rest == 0 ? "-" : "+");
   return "warning: from rest (x = xdot = theta = thetadot = 0) the greedy action is 0 V: the policy never starts "
-         "(nothing moves, so its input never changes; a pendulum hanging still reads exactly that on the rig). "
-         "Choose another checkpoint, e.g. with eval.selection starting from rest (docs/robustness.md).";
+         "(nothing moves, so its input never changes, and a pendulum hanging still reads exactly that on the rig; "
+         "docs/robustness.md says what to do)";
 }
 
 }  // namespace pendulum::experiment
