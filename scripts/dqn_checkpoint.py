@@ -16,6 +16,12 @@ oldest given observation as the C++ code does at an episode's start. A network t
 dqn.observe_last_action (`policy.last_action`) has each observation followed by the action whose
 step led to it: `policy.slot(obs, action_before)` (action index 0/1/2, 1 at an episode's start)
 gives the entry to pass to `stack`.
+
+Several checkpoints (`load_ensemble(paths)`, or several paths on the command line) act as
+`pendulum-dqn eval --checkpoint A --checkpoint B ...` does: on the sum of their Q-values (float32,
+in the given order; the first of equal maxima). `starts_from_rest(policy)` says whether the greedy
+action from exact rest (x = xdot = theta = thetadot = 0) is a voltage: from there 0 V never moves
+anything, so a policy that answers 0 V never starts.
 """
 import argparse
 import csv
@@ -87,6 +93,34 @@ class Policy:
         return int(np.argmax(self.q(obs)))
 
 
+class Ensemble:
+    """Policies of one input layout acting on the sum of their Q-values (the C++ ensemble)."""
+
+    def __init__(self, policies):
+        first = policies[0]
+        for p in policies[1:]:
+            if (p.history, p.last_action, p.sizes[0], p.sizes[-1]) != \
+                    (first.history, first.last_action, first.sizes[0], first.sizes[-1]):
+                raise ValueError("an ensemble needs networks of one input layout")
+        self.policies = policies
+        self.history, self.last_action = first.history, first.last_action
+        self.slot, self.stack = first.slot, first.stack
+
+    def q(self, obs):
+        total = np.zeros(self.policies[0].q(obs).shape, dtype=np.float32)
+        for p in self.policies:
+            total += p.q(obs)
+        return total
+
+    def greedy(self, obs):
+        return int(np.argmax(self.q(obs)))
+
+
+def starts_from_rest(policy):
+    """False if the greedy action at exact rest (an episode's first input there) is 0 V."""
+    return policy.greedy(policy.stack([policy.slot([0.0, 0.0, 1.0, 0.0, 0.0], 1)])) != 1
+
+
 def load(path, proto_dir=None):
     pb = _import_proto(proto_dir)
     msg = pb.DqnCheckpoint()
@@ -95,6 +129,12 @@ def load(path, proto_dir=None):
     if msg.format_version != 1:
         raise ValueError(f"{path}: checkpoint format version {msg.format_version}, this script reads 1")
     return Policy(msg)
+
+
+def load_ensemble(paths, proto_dir=None):
+    """One checkpoint's Policy, or the Ensemble of several."""
+    policies = [load(p, proto_dir) for p in paths]
+    return policies[0] if len(policies) == 1 else Ensemble(policies)
 
 
 def compare_trajectory(policy, path, tie=1e-4):
@@ -133,19 +173,22 @@ def main():
                     "its network shape, training step and score, and optionally re-check a trajectory's actions.",
         epilog="Example: scripts/dqn_checkpoint.py runs/paper-12V/best.pb --trajectory traj.csv (exit 1 if an "
                "action differs from the C++ policy's, ties within 1e-4 excepted).")
-    ap.add_argument("checkpoint", help="RUN/best.pb or RUN/last.pb")
+    ap.add_argument("checkpoint", nargs="+", help="RUN/best.pb or RUN/last.pb; several: their ensemble")
     ap.add_argument("--proto-dir", help="folder holding pendulum/v1/dqn_checkpoint_pb2.py (default: BUILD/python "
                                         "found beside the script, else the installed module)")
     ap.add_argument("--trajectory", help="CSV from `pendulum-dqn eval --trajectory` whose actions to re-compute "
                                          "(default: none)")
     a = ap.parse_args()
-    policy = load(a.checkpoint, a.proto_dir)
-    m = policy.message
-    print(f"{a.checkpoint}: {m.kind} checkpoint, network {'-'.join(map(str, policy.sizes))}, "
-          f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V"
-          + (f", input: the last {policy.history} observations" if policy.history > 1 else "")
-          + (", each with the last action" if policy.last_action else "")
-          + (f", worst selection plant {m.selection_score:.4f}" if m.HasField("selection_score") else ""))
+    policy = load_ensemble(a.checkpoint, a.proto_dir)
+    for path, member in zip(a.checkpoint, getattr(policy, "policies", [policy])):
+        m = member.message
+        print(f"{path}: {m.kind} checkpoint, network {'-'.join(map(str, member.sizes))}, "
+              f"train step {m.train_step}, score {m.score:.4f}, U = {m.observation.amplitude_V} V"
+              + (f", input: the last {member.history} observations" if member.history > 1 else "")
+              + (", each with the last action" if member.last_action else "")
+              + (f", worst selection plant {m.selection_score:.4f}" if m.HasField("selection_score") else ""))
+    print(("the ensemble" if len(a.checkpoint) > 1 else "the policy") + " "
+          + ("starts from rest" if starts_from_rest(policy) else "never starts from rest (its action there is 0 V)"))
     if a.trajectory:
         checked, bad, ties = compare_trajectory(policy, a.trajectory)
         print(f"{a.trajectory}: {checked} actions compared, {bad} differ, {ties} ties within 1e-4")

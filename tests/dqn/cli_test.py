@@ -139,8 +139,14 @@ _, naive_bad, _ = dqn_checkpoint.compare_trajectory(pol, traj_a)
 check(naive_bad > 0, f"a reader that ignores the last actions differs ({naive_bad} actions): the test can fail")
 # An ensemble (--checkpoint repeated): best.pb and last.pb of the same run act together; networks
 # of different input layouts are refused, naming the file.
-p = run("eval", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"))
+traj_e = os.path.join(a.work, "traj-ensemble.csv")
+p = run("eval", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"), "--trajectory", traj_e)
 check("ensemble of 2 checkpoints" in p.stdout, "eval of an ensemble says so")
+# The Python reader's ensemble picks the C++ ensemble's actions; one member alone does not.
+ens = dqn_checkpoint.load_ensemble([best_a, os.path.join(ra, "last.pb")], a.python_proto)
+_, ens_bad, _ = dqn_checkpoint.compare_trajectory(ens, traj_e)
+_, member_bad, _ = dqn_checkpoint.compare_trajectory(dqn_checkpoint.load(best_a, a.python_proto), traj_e)
+check(ens_bad == 0 and member_bad > 0, f"python ensemble = C++ ensemble (one member alone differs in {member_bad})")
 rob_e = os.path.join(a.work, "rob-ensemble")
 run("robustness", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"), "--out", rob_e)
 check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the ensemble's report names its files")
@@ -165,6 +171,8 @@ for name, starts in (("fast-rand-hist16-act-sel-lr3e4-net256-600k-s4", False),
     check(still is not starts and len(steps) == 800, f"from rest the episode {'moves' if starts else 'never moves'}")
     p = run("eval", "--checkpoint", pb)
     check(("never starts" in p.stdout) is not starts, "eval's table says whether it starts from rest")
+    check(dqn_checkpoint.starts_from_rest(dqn_checkpoint.load(pb, a.python_proto)) is starts,
+          "the Python reader agrees on the start from rest")
 p = run("run", "--checkpoint", pb.replace("selrest", "sel").replace("-s6", "-s4"), "--episodes", "1",
         "--set", "task.episode_steps=5")
 check("never starts" in p.stderr, "run warns before running a policy that never starts from rest")
