@@ -153,29 +153,41 @@ check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the e
 p = run("eval", "--checkpoint", best_a, "--checkpoint", best, expect=2)
 check("an ensemble needs networks of one layout" in p.stderr and "best.pb" in p.stderr,
       "an ensemble of two input layouts is refused naming the file")
-# The start from exact rest, on two committed policies of the robustness report: eval's
-# starts_from_rest agrees with an episode from theta0 = 0 without measurement noise (seed 4 of
-# the 256x256 recipe takes 0 V there and nothing ever moves; seed 6 starts), and run warns.
-for name, starts in (("fast-rand-hist16-act-sel-lr3e4-net256-600k-s4", False),
-                     ("fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6", True)):
-    pb = os.path.join(a.source, "docs", "results", "robustness", name, "best.pb")
-    rest_csv = os.path.join(a.work, f"rest-{starts}.csv")
-    p = run("eval", "--checkpoint", pb, "--json", "--theta0-deg", "0", "--trajectory", rest_csv,
-            "--set", "task.measurement_noise_sigma_theta=0")
-    ev_r = json.loads(p.stdout)
+# The start from rest, on two committed policies of the robustness report (seed 4 of the 256x256
+# recipe answers 0 V at rest, seed 6 swings up): eval's rest_returns are episodes from exact rest,
+# +-1 encoder count and +-1 cm without noise, the first of them eval's own episode from theta0 = 0
+# without noise; the flag is "every return >= 0.1"; the table, run and the Python reader agree.
+rest_policies = {}
+for seed, starts in ((4, False), (6, True)):
+    name = f"fast-rand-hist16-act-{'selrest' if starts else 'sel'}-lr3e4-net256-600k-s{seed}"
+    pb = rest_policies[starts] = os.path.join(a.source, "docs", "results", "robustness", name, "best.pb")
+    rest_csv = os.path.join(a.work, f"rest-{seed}.csv")
+    ev_r = json.loads(run("eval", "--checkpoint", pb, "--json").stdout)
+    ev_0 = json.loads(run("eval", "--checkpoint", pb, "--json", "--theta0-deg", "0", "--trajectory", rest_csv,
+                          "--set", "task.measurement_noise_sigma_theta=0").stdout)
+    r = ev_r["rest_returns"]
+    check(len(r) == 5 and r[0] == ev_0["episodes"][0]["return"], f"seed {seed}: the rest check's first episode is eval's")
+    check(ev_r["swings_up_from_rest"] is starts and all(x >= 0.1 for x in r) is starts,
+          f"seed {seed}: swings_up_from_rest = {starts}, returns {r}")
     with open(rest_csv) as f:
-        steps = [r for r in csv.DictReader(f) if int(r["step"]) > 0]
-    still = all(float(r[k]) == 0.0 for r in steps for k in ("x", "xdot", "theta", "thetadot", "voltage"))
-    check(ev_r["starts_from_rest"] is starts and ev_r["rest_action"] == int(steps[0]["action"]) - 1,
-          f"eval's starts_from_rest = {starts} and its rest action is the episode's first ({name})")
-    check(still is not starts and len(steps) == 800, f"from rest the episode {'moves' if starts else 'never moves'}")
-    p = run("eval", "--checkpoint", pb)
-    check(("never starts" in p.stdout) is not starts, "eval's table says whether it starts from rest")
+        steps = [row for row in csv.DictReader(f) if int(row["step"]) > 0]
+    still = all(float(row[k]) == 0.0 for row in steps for k in ("x", "xdot", "theta", "thetadot", "voltage"))
+    check(still is not starts and len(steps) == 800, f"seed {seed}: from exact rest it {'moves' if starts else 'never moves'}")
+    check(("does not swing up" in run("eval", "--checkpoint", pb).stdout) is not starts,
+          f"seed {seed}: eval's table says so")
+    p = run("run", "--checkpoint", pb, "--episodes", "1")
+    check(("does not swing up" in p.stderr) is not starts, f"seed {seed}: run warns exactly when it does not swing up")
     check(dqn_checkpoint.starts_from_rest(dqn_checkpoint.load(pb, a.python_proto)) is starts,
-          "the Python reader agrees on the start from rest")
-p = run("run", "--checkpoint", pb.replace("selrest", "sel").replace("-s6", "-s4"), "--episodes", "1",
-        "--set", "task.episode_steps=5")
-check("never starts" in p.stderr, "run warns before running a policy that never starts from rest")
+          f"seed {seed}: the Python reader's greedy action at exact rest agrees")
+# An ensemble of the two swings up from rest (C++ and the Python reader).
+ev_e = json.loads(run("eval", "--checkpoint", rest_policies[False], "--checkpoint", rest_policies[True], "--json").stdout)
+check(ev_e["swings_up_from_rest"] and dqn_checkpoint.starts_from_rest(
+    dqn_checkpoint.load_ensemble([rest_policies[False], rest_policies[True]], a.python_proto)),
+      "the ensemble of the two swings up from rest, in C++ and in Python")
+p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "no-eval"), "--set", "dqn.total_timesteps=500",
+        "--set", "eval.every_steps=0")
+check(not os.path.exists(os.path.join(a.work, "no-eval", "best.pb")) and "best.pb:" not in p.stdout,
+      "a run without evaluations (no best.pb) ends normally")
 
 p = run("train", "--config", tiny, "--run-dir", os.path.join(a.work, "bad-a"), "--set", "dqn.observe_last_action=maybe",
         expect=2)

@@ -20,18 +20,22 @@ grep -q '| omega x1.2 |' "$tmp/rob/robustness.md" || fail "markdown table"
 score=$("$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" | /usr/bin/python3 -c 'import json,sys; print("%.6f" % json.load(sys.stdin)["score"])')
 nominal=$(awk -F, '$2 == "nominal" { print $3 }' "$csv")
 [ "$score" = "$nominal" ] || fail "nominal case $nominal, eval $score"
-# From exact rest (theta0 = 0, no measurement noise) the episode's first action is eval's
-# rest_action, and the cart moves exactly when eval says the table starts from rest.
-"$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" --trajectory "$tmp/rest.csv" --set 'eval.theta0_deg=[0,0]' \
-  --set eval.episodes=1 --set task.measurement_noise_sigma_theta=0 > "$tmp/rest.json"
-/usr/bin/python3 - "$tmp/rest.json" "$tmp/rest.csv" <<'PY' || fail "eval's starts_from_rest disagrees with the episode from rest"
-import csv, json, sys
-ev = json.load(open(sys.argv[1]))
-steps = [r for r in csv.DictReader(open(sys.argv[2])) if int(r["step"]) > 0]
-moved = any(float(r[k]) != 0.0 for r in steps for k in ("x", "xdot", "theta", "thetadot"))
-print(ev["rest_action"], ev["starts_from_rest"], steps[0]["action"], moved)
-sys.exit(not (ev["rest_action"] == int(steps[0]["action"]) - 1 and ev["starts_from_rest"] == moved))
+# The start from rest: eval's rest_returns are episodes from exact rest, +-1 count and +-1 cm
+# without noise: the first equals eval's own episode from theta0 = 0 without noise, and the flag
+# is "every return >= 0.1". This short table does not swing up; the log of train says so of
+# qtable_best.bin.
+"$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" > "$tmp/rest.json" 2> "$tmp/rest.err"
+"$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" --set 'eval.theta0_deg=[0,0]' --set eval.episodes=1 \
+  --set task.measurement_noise_sigma_theta=0 > "$tmp/rest0.json" 2> /dev/null
+/usr/bin/python3 - "$tmp/rest.json" "$tmp/rest0.json" <<'PY' || fail "eval's rest check: $(cat "$tmp/rest.json")"
+import json, sys
+ev, ev0 = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+r = ev["rest_returns"]
+sys.exit(not (len(r) == 5 and r[0] == ev0["returns"][0] and ev["swings_up_from_rest"] == all(x >= 0.1 for x in r)
+              and not ev["swings_up_from_rest"]))
 PY
+grep -q "does not swing up from" "$tmp/rest.err" || fail "eval warns on stderr: $(cat "$tmp/rest.err")"
+grep -q "qtable_best.bin: warning: from rest" "$tmp/q10/train.log" || fail "train's log: $(tail -3 "$tmp/q10/train.log")"
 # The mismatched plants make a difference somewhere.
 [ "$(awk -F, 'NR > 1 { print $3 }' "$csv" | sort -u | wc -l)" -gt 1 ] || fail "every plant scores the same"
 

@@ -80,9 +80,12 @@ int GreedyPolicy::operator()(const sim::Observation& o) {
   return last_action_;
 }
 
-int action_at_rest(const Networks& nets, InputLayout layout) {
-  GreedyPolicy policy(nets, layout, "action_at_rest");
-  return experiment::action_at_rest(policy);
+experiment::RestCheck check_rest_start(const Networks& nets, InputLayout layout, const env::EnvironmentSpec& spec) {
+  auto env = env::make_environment(env::noise_free_twin(spec));
+  GreedyPolicy policy(nets, layout, "check_rest_start");
+  return experiment::check_rest_start(
+      *env, env->task().episode_steps, [&](const sim::Observation& o) { return policy(o); },
+      [&] { policy.begin_episode(); }, env->plant().dt());
 }
 
 experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,

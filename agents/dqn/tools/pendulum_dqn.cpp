@@ -135,8 +135,11 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
-  const LoadedPolicy best = load_policy({(opt.run_dir / "best.pb").string()});
-  fmt::print("best.pb: {}\n", experiment::describe_rest_start(dqn::action_at_rest(best.nets(), best.layout)));
+  if (fs::exists(opt.run_dir / "best.pb")) {  // none if no evaluation ran
+    const LoadedPolicy best = load_policy({(opt.run_dir / "best.pb").string()});
+    fmt::print("best.pb: {}\n",
+               experiment::describe(dqn::check_rest_start(best.nets(), best.layout, opt.config.env)));
+  }
   return 0;
 }
 
@@ -160,15 +163,15 @@ int cmd_eval(const std::vector<std::string>& checkpoints, const std::string& con
   if (!trajectory.empty()) experiment::write_trajectory_csv(trajectory, rows);
   const auto& results = result.episodes;
   const double score = result.score;
-  const int rest = dqn::action_at_rest(policy.nets(), policy.layout);
+  const experiment::RestCheck rest = dqn::check_rest_start(policy.nets(), policy.layout, rc.env);
   if (json) {
     std::string eps;
     for (const auto& r : results)
       eps += fmt::format("{}{{\"theta0\": {:.9g}, \"return\": {:.9g}, \"length\": {}}}", eps.empty() ? "" : ", ",
                          r.theta0, r.normalised_return, r.length);
-    fmt::print("{{\"score\": {:.9g}, \"train_step\": {}, \"episodes\": [{}], \"rest_action\": {}, "
-               "\"starts_from_rest\": {}}}\n",
-               score, ck.train_step(), eps, rest - 1, experiment::starts_from_rest(rest));
+    fmt::print("{{\"score\": {:.9g}, \"train_step\": {}, \"episodes\": [{}], \"rest_returns\": [{:.9g}], "
+               "\"swings_up_from_rest\": {}}}\n",
+               score, ck.train_step(), eps, fmt::join(rest.returns, ", "), rest.swings_up());
   } else {
     fmt::print("{:>3}  {:>9}  {:>8}  {:>6}\n", "#", "theta0", "return", "length");
     for (size_t e = 0; e < results.size(); ++e)
@@ -179,7 +182,7 @@ int cmd_eval(const std::vector<std::string>& checkpoints, const std::string& con
                checkpoints.size() == 1 ? fmt::format("checkpoint from step {}", ck.train_step())
                                        : fmt::format("ensemble of {} checkpoints", checkpoints.size()),
                envs.evaluation().plant().amplitude());
-    fmt::print("{}\n", experiment::describe_rest_start(rest));
+    fmt::print("{}\n", experiment::describe(rest));
   }
   return 0;
 }
@@ -203,8 +206,8 @@ int cmd_run(const std::vector<std::string>& checkpoints, const std::string& conf
   dqn::RunConfig rc = config_of_checkpoint(loaded.first(), checkpoint, config, common);
   rc.env.client_name = experiment::client_name("pendulum-dqn run", fs::path(checkpoint).parent_path());
   const std::atomic<bool>& g_interrupt = stop.flag();
-  if (const int rest = dqn::action_at_rest(loaded.nets(), loaded.layout); !experiment::starts_from_rest(rest))
-    fmt::print(stderr, "{}\n", experiment::describe_rest_start(rest));
+  if (const auto rest = dqn::check_rest_start(loaded.nets(), loaded.layout, rc.env); !rest.swings_up())
+    fmt::print(stderr, "{}\n", experiment::describe(rest));
   dqn::GreedyPolicy policy(loaded.nets(), loaded.layout, checkpoint);
   auto env = env::make_environment(rc.env);
   std::vector<double> inference_us, period_ms, returns;

@@ -123,6 +123,14 @@ void Environment::stop() noexcept {
   }
 }
 
+EnvironmentSpec noise_free_twin(EnvironmentSpec spec) {
+  spec.endpoint = "local";
+  spec.action_noise_percent = 0.0;
+  spec.task.measurement_noise_sigma_theta = 0.0;
+  spec.randomize = {};
+  return spec;
+}
+
 std::unique_ptr<Environment> make_environment(const EnvironmentSpec& spec) {
   if (spec.in_process() && spec.action_delay_s > 0.0) {
     auto plant = std::make_unique<DelayedTwinPlant>(spec.parameters, spec.action_noise_percent, spec.action_delay_s,

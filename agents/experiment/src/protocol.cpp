@@ -1,6 +1,7 @@
 #include "pendulum/experiment/protocol.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -73,13 +74,20 @@ EvalProtocol read_eval_protocol(base::ConfigSection e, EvalKeys keys) {
   return p;
 }
 
-std::string describe_rest_start(int action_at_rest) {
-  if (starts_from_rest(action_at_rest))
-    return fmt::format("from rest (x = xdot = theta = thetadot = 0) the greedy action is {}U: the policy starts",
-                       action_at_rest == 0 ? "-" : "+");
-  return "warning: from rest (x = xdot = theta = thetadot = 0) the greedy action is 0 V: the policy never starts "
-         "(nothing moves, so its input never changes, and a pendulum hanging still reads exactly that on the rig; "
-         "docs/robustness.md says what to do)";
+int RestCheck::failed() const {
+  return int(std::count_if(returns.begin(), returns.end(), [](double r) { return r < kSwingUpReturn; }));
+}
+
+std::string describe(const RestCheck& check) {
+  const std::string returns = fmt::format("{:.3f}", fmt::join(check.returns, " "));
+  if (check.swings_up())
+    return fmt::format("from rest (x = 0, +-1 cm; theta = 0, +-1 count; noise-free twin) the policy swings up: "
+                       "returns {}", returns);
+  return fmt::format("warning: from rest (x = 0, +-1 cm; theta = 0, +-1 count; noise-free twin) the policy does not "
+                     "swing up from {} of {} starts (returns {}; below {}: no swing-up held, the pendulum stayed near hanging or "
+                     "the cart left the track). "
+                     "The daemon's twin resets to exact rest, the rig close to it: docs/robustness.md says what to do",
+                     check.failed(), check.returns.size(), returns, kSwingUpReturn);
 }
 
 }  // namespace pendulum::experiment

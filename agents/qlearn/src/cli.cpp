@@ -95,6 +95,26 @@ std::string dump(const YAML::Node& root) {
   return std::string(out.c_str()) + "\n";
 }
 
+// experiment::check_rest_start of the table's greedy policy, on the noise-free twin of its plant
+// (never on a daemon).
+experiment::RestCheck check_rest_start(const Agent& agent) {
+  RunConfig c = agent.config();
+  c.env = env::noise_free_twin(c.env);
+  c.task.measurement_noise_sigma_theta = 0.0;
+  return with_environment(c, [&](auto&, auto& env) {
+    if constexpr (requires { env.begin_evaluation(); }) env.begin_evaluation();
+    return experiment::check_rest_start(
+        env, c.task.episode_steps, [&](const sim::Observation& o) { return agent.greedy(o); }, {}, c.model.dt);
+  });
+}
+
+// The agent of a table file written by this run (its configuration is `cfg`).
+Agent agent_of_table(const fs::path& table, const RunConfig& cfg) {
+  Agent agent(cfg, make_grid(cfg, table.string()));
+  restore(agent, read_checkpoint(table), table.string());
+  return agent;
+}
+
 // ---------------------------------------------------------------- train
 struct TrainArgs {
   std::string config, run_dir, resume, env;
@@ -201,8 +221,12 @@ int cmd_train(const TrainArgs& a) {
   log.line(p.wall_s, fmt::format("done: {} episodes, {} steps in {:.1f} s ({:.3g} steps/s); best score {:.4f} at "
                                  "step {}, final {:.4f}", p.episode, p.steps, p.wall_s, rate, p.best_score,
                                  p.best_step, p.last_score));
-  const int rest = experiment::action_at_rest([&](const sim::Observation& o) { return agent.greedy(o); });
-  log.line(p.wall_s, "the final table: " + experiment::describe_rest_start(rest));
+  // The table a user deploys: the best one if it was kept.
+  const fs::path best_table = run.file("qtable_best.bin");
+  log.line(p.wall_s, cfg.q.save_best && fs::exists(best_table)
+                         ? "qtable_best.bin: " + experiment::describe(check_rest_start(
+                                                     agent_of_table(best_table, cfg)))
+                         : "the final table: " + experiment::describe(check_rest_start(agent)));
   experiment::Json summary;
   summary.set("agent", std::string("qlearning"))
       .set("best_score", p.best_score)
@@ -300,10 +324,10 @@ int cmd_eval(const EvalArgs& a) {
       .set("theta0", thetas)
       .set("returns", returns)
       .set("lengths", lengths);
-  const int rest = experiment::action_at_rest([&](const sim::Observation& o) { return agent.greedy(o); });
-  out.set("rest_action", std::int64_t(rest - 1)).set("starts_from_rest", experiment::starts_from_rest(rest));
+  const experiment::RestCheck rest = check_rest_start(agent);
+  out.set("rest_returns", rest.returns).set("swings_up_from_rest", rest.swings_up());
   std::fputs(out.text().c_str(), stdout);
-  if (!experiment::starts_from_rest(rest)) fmt::print(stderr, "{}\n", experiment::describe_rest_start(rest));
+  if (!rest.swings_up()) fmt::print(stderr, "{}\n", experiment::describe(rest));
   if (!a.out.empty()) experiment::write_inference_csv(a.out, agent.progress().steps, r);
   if (!a.trajectory.empty()) experiment::write_trajectory_csv(a.trajectory, rows);
   return 0;

@@ -77,8 +77,9 @@ class GreedyPolicy {
   int last_action_ = 1;
 };
 
-// experiment::action_at_rest of the greedy policy of `nets`: 1 (0 V) means it never starts from rest.
-int action_at_rest(const Networks& nets, InputLayout layout);
+// experiment::check_rest_start of the greedy policy of `nets` on the noise-free in-process twin of
+// `spec`'s plant (never on a daemon: a check must not move the rig).
+experiment::RestCheck check_rest_start(const Networks& nets, InputLayout layout, const env::EnvironmentSpec& spec);
 
 // The protocol's greedy episodes of `net` (argmax over its Q-values) on inputs of `layout`.
 experiment::EvalResult evaluate_policy(const Networks& nets, InputLayout layout, env::Environment& env,

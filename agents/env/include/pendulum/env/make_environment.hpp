@@ -39,6 +39,11 @@ struct EnvironmentSpec {
 // before): a daemon's plant is its own.
 void read_environment(base::ConfigSection section, EnvironmentSpec& spec);
 
+// The in-process twin of `spec`'s configured plant (its parameters and action delay) without
+// measurement or action noise: for checks that must see the exact state and must not run on a
+// daemon's plant.
+EnvironmentSpec noise_free_twin(EnvironmentSpec spec);
+
 struct Capabilities {
   bool arbitrary_reset = false;  // any start state; the rig resets to rest only
   bool lockstep = false;         // the plant waits for the agent; false: it runs in real time

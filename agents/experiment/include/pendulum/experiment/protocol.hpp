@@ -8,13 +8,11 @@
 #include <concepts>
 #include <cstdint>
 #include <functional>
-#include <vector>
-
 #include <string>
+#include <vector>
 
 #include "pendulum/base/config.hpp"
 #include "pendulum/sim/state.hpp"
-#include "pendulum/sim/task.hpp"
 
 namespace pendulum::experiment {
 
@@ -122,18 +120,49 @@ EvalResult evaluate(Env& env, const EvalProtocol& protocol, int episode_steps, P
   return r;
 }
 
-// The start from exact rest, x = ẋ = θ = θ̇ = 0: the daemon's reset, and what the rig's encoders
-// read with the pendulum hanging still (the protocol above never starts there). Under 0 V nothing
-// moves from rest (no force acts on cart or pendulum), so the observation never changes, and
-// neither does a greedy policy's action: a policy whose action at rest is 0 V never starts.
-// `policy` as for `evaluate`, fresh (at an episode's start); returns its action index there
-// (0 = -U, 1 = 0 V, 2 = +U).
-template <class Policy>
-int action_at_rest(Policy&& policy) {
-  return policy(sim::observe_exact(sim::State{}));
+// Starts near rest, which the protocol's default (±10°) never tries: the daemon's twin resets to
+// exact rest (x = ẋ = θ = θ̇ = 0), the rig to a pendulum hanging still, read to one encoder count
+// (2400 counts/rev), with the cart within its centring tolerance (10 mm). Under 0 V nothing moves
+// from exact rest (no force acts), so the observation never changes, and a greedy policy that
+// answers 0 V there never starts; a count or a centimetre off, its input is another one, and its
+// answer may be too. The check runs one episode from each start.
+struct RestStart {
+  double x, theta;  // m, rad; velocities 0
+};
+inline constexpr double kEncoderCount = 2.0 * 3.14159265358979323846 / 2400.0;
+inline constexpr RestStart kRestStarts[] = {{0.0, 0.0}, {0.0, kEncoderCount}, {0.0, -kEncoderCount},
+                                            {0.01, 0.0}, {-0.01, 0.0}};
+// A normalised return below this: no swing-up was held (a pendulum swinging ±30° about hanging
+// scores about 0.03, a cart that leaves the track less than 0; a swing-up held to the end of the
+// episode, 0.3 and more).
+inline constexpr double kSwingUpReturn = 0.1;
+
+struct RestCheck {
+  std::vector<double> returns;  // one per kRestStarts
+  int failed() const;           // starts whose return is below kSwingUpReturn
+  bool swings_up() const { return failed() == 0; }
+};
+
+// One episode of `policy` from each of kRestStarts on `env`, which should be the noise-free twin
+// of the policy's plant (measurement noise would move the observation off rest). `begin_episode`
+// as EvalHooks's.
+template <class Env, class Policy>
+RestCheck check_rest_start(Env& env, int episode_steps, Policy&& policy, const std::function<void()>& begin_episode,
+                           double dt = 0.0) {
+  RestCheck r;
+  EvalHooks hooks;
+  hooks.begin_episode = begin_episode;
+  for (const RestStart& start : kRestStarts) {
+    EvalProtocol one;
+    one.episodes = 1;
+    one.explicit_theta0 = {start.theta};
+    one.start_x = start.x;
+    r.returns.push_back(evaluate(env, one, episode_steps, policy, hooks, dt).score);
+  }
+  return r;
 }
-inline bool starts_from_rest(int action_at_rest) { return action_at_rest != 1; }
-// One line for a command's output saying what `action_at_rest` means (a warning if it never starts).
-std::string describe_rest_start(int action_at_rest);
+
+// One line for a command's output: the returns, and a warning if a start does not swing up.
+std::string describe(const RestCheck& check);
 
 }  // namespace pendulum::experiment
