@@ -97,18 +97,22 @@ class Ensemble:
     """Policies of one input layout acting on the sum of their Q-values (the C++ ensemble)."""
 
     def __init__(self, policies):
+        if not policies:
+            raise ValueError("an ensemble needs at least one policy")
         first = policies[0]
         for p in policies[1:]:
             if (p.history, p.last_action, p.sizes[0], p.sizes[-1]) != \
                     (first.history, first.last_action, first.sizes[0], first.sizes[-1]):
                 raise ValueError("an ensemble needs networks of one input layout")
+            if p.message.observation.amplitude_V != first.message.observation.amplitude_V:
+                raise ValueError("an ensemble needs one amplitude")
         self.policies = policies
         self.history, self.last_action = first.history, first.last_action
         self.slot, self.stack = first.slot, first.stack
 
     def q(self, obs):
-        total = np.zeros(self.policies[0].q(obs).shape, dtype=np.float32)
-        for p in self.policies:
+        total = self.policies[0].q(obs).copy()
+        for p in self.policies[1:]:
             total += p.q(obs)
         return total
 
