@@ -147,6 +147,13 @@ ens = dqn_checkpoint.load_ensemble([best_a, os.path.join(ra, "last.pb")], a.pyth
 _, ens_bad, _ = dqn_checkpoint.compare_trajectory(ens, traj_e)
 _, member_bad, _ = dqn_checkpoint.compare_trajectory(dqn_checkpoint.load(best_a, a.python_proto), traj_e)
 check(ens_bad == 0 and member_bad > 0, f"python ensemble = C++ ensemble (one member alone differs in {member_bad})")
+# Three members: the sum is in the given order (float addition is not associative), as in C++.
+traj_e3 = os.path.join(a.work, "traj-ensemble3.csv")
+run("eval", "--checkpoint", os.path.join(ra, "last.pb"), "--checkpoint", best_a, "--checkpoint", best_a,
+    "--trajectory", traj_e3)
+ens3 = dqn_checkpoint.load_ensemble([os.path.join(ra, "last.pb"), best_a, best_a], a.python_proto)
+_, ens3_bad, ens3_ties = dqn_checkpoint.compare_trajectory(ens3, traj_e3, tie=0.0)
+check(ens3_bad == 0, "python ensemble of three = C++ ensemble of three, to the bit")
 rob_e = os.path.join(a.work, "rob-ensemble")
 run("robustness", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"), "--out", rob_e)
 check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the ensemble's report names its files")
