@@ -79,15 +79,13 @@ int RestCheck::failed() const {
 }
 
 std::string describe(const RestCheck& check) {
+  constexpr const char* kStarts = "from rest (x = 0, +-1 cm; theta = 0, +-1 count; noise-free twin)";
   const std::string returns = fmt::format("{:.3f}", fmt::join(check.returns, " "));
-  if (check.swings_up())
-    return fmt::format("from rest (x = 0, +-1 cm; theta = 0, +-1 count; noise-free twin) the policy swings up: "
-                       "returns {}", returns);
-  return fmt::format("warning: from rest (x = 0, +-1 cm; theta = 0, +-1 count; noise-free twin) the policy does not "
-                     "swing up from {} of {} starts (returns {}; below {}: no swing-up held, the pendulum stayed near hanging or "
-                     "the cart left the track). "
-                     "The daemon's twin resets to exact rest, the rig close to it: docs/robustness.md says what to do",
-                     check.failed(), check.returns.size(), returns, kSwingUpReturn);
+  if (check.swings_up()) return fmt::format("{} the policy swings up: returns {}", kStarts, returns);
+  return fmt::format("warning: {} the policy does not swing up from {} of {} starts (returns {}; below {}: no "
+                     "swing-up held, the pendulum stayed near hanging or the cart left the track). The daemon's "
+                     "twin resets to exact rest, the rig close to it: docs/robustness.md says what to do",
+                     kStarts, check.failed(), check.returns.size(), returns, kSwingUpReturn);
 }
 
 }  // namespace pendulum::experiment
