@@ -72,6 +72,9 @@ traj = os.path.join(a.work, "traj.csv")
 p = run("eval", "--checkpoint", best, "--json", "--trajectory", traj)
 ev = json.loads(p.stdout)
 check(abs(ev["score"] - summary["best_score"]) < 1e-8, "eval score of best.pb equals best_score")
+check(len(summary["best_rest_returns"]) == 5 and summary["best_swings_up_from_rest"] == ev["swings_up_from_rest"]
+      and all(abs(x - y) < 1e-8 for x, y in zip(summary["best_rest_returns"], ev["rest_returns"])),
+      "summary.json's rest check of best.pb is eval's")
 with open(traj) as f:
     header = f.readline().strip()
 check(header == "episode_index,theta0,step,t,x,xdot,theta,thetadot,action,voltage,reward", "trajectory header")

@@ -135,11 +135,8 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
-  if (fs::exists(opt.run_dir / "best.pb")) {  // none if no evaluation ran
-    const LoadedPolicy best = load_policy({(opt.run_dir / "best.pb").string()});
-    fmt::print("best.pb: {}\n",
-               experiment::describe(dqn::check_rest_start(best.nets(), best.layout, opt.config.env)));
-  }
+  if (!r.best_rest_returns.empty())  // none without best.pb (no evaluation ran)
+    fmt::print("best.pb: {}\n", experiment::describe({r.best_rest_returns}));
   return 0;
 }
 

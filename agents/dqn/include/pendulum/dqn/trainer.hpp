@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <vector>
 
 #include "pendulum/dqn/config.hpp"
 #include "pendulum/nn/mlp.hpp"
@@ -33,6 +34,9 @@ struct TrainResult {
   std::int64_t total_steps = 0;
   std::int64_t episodes = 0;
   double wall_s = 0.0;
+  // best.pb's experiment::check_rest_start (also in summary.json); empty without best.pb (no
+  // evaluation ran).
+  std::vector<double> best_rest_returns;
 };
 
 // Throws base::ConfigError / std::runtime_error with a message naming the file at fault.
