@@ -233,13 +233,17 @@ done
 # Seed 4 of the 256x256 run again, with best.pb chosen on validation-grid-rest.yaml (the same plants
 # and a start from rest): the training is the same (a selection only adds evaluations).
 selrest="eval.selection={factors: [0.85, 1.15], action_delay_s: [0.0075, 0.0175], measurement_noise_sigma_theta: [0.005, 0.0125], theta0_deg: [[20, 5], [-5, -20], [0, 0]], start_x: [-0.05, 0.05]}"
-# Seeds 5 and 6 with that selection too.
-for s in 4 5 6; do
+# Seeds 5 to 10 with that selection too (7 to 10 to measure how often the recipe meets the target).
+for s in 4 5 6 7 8 9 10; do
   train fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s "${act16[@]}" --set dqn.total_timesteps=600000 \
     --set dqn.learning_rate=3e-4 --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$selrest"
   grid fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s --set task.measurement_noise_sigma_theta=0
 done
 cp "$runs/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6/best.pb" "$out/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6/"
+# The seven seeds, and three choices among them fixed before seeds 7-10 were scored: the best
+# best_selection_score, the ensemble of the three best by it, the ensemble of all seven.
+/usr/bin/python3 "$out/recipe_seeds.py" --dqn "$dqn" --runs "$runs" --out "$out/recipe-seeds" \
+  fast-rand-hist16-act-selrest-lr3e4-net256-600k-s{4,5,6,7,8,9,10}
 # Ensembles (the sum of the networks' Q-values) of 1-3 of the eight lr 3e-4 policies, ranked on
 # validation-grid-rest.yaml.
 /usr/bin/python3 "$out/ensembles.py" --dqn "$dqn" --runs "$runs" --out "$out/ensembles.csv" --max-size 3 \

@@ -11,7 +11,7 @@ RUN/robustness/, as make.sh writes it). The choices, each made from the summarie
   B: the ensemble (`--checkpoint` repeated, the sum of Q-values) of the three best by it;
   C: the ensemble of all the seeds.
 Each policy and choice is scored on the default (test) grid on the clean plant, and asked whether
-it starts from exact rest (`eval --json`'s `starts_from_rest`). Writes OUT.csv and OUT.md.
+it swings up from rest (`eval --json`'s `swings_up_from_rest`). Writes OUT.csv and OUT.md.
 """
 import argparse
 import csv
@@ -42,10 +42,10 @@ def starts(dqn, checkpoints):
     for c in checkpoints:
         args += ["--checkpoint", c]
     p = subprocess.run(args, capture_output=True, text=True, check=True)
-    return json.loads(p.stdout)["starts_from_rest"]
+    return json.loads(p.stdout)["swings_up_from_rest"]
 
 
-def row(label, rows, starts_from_rest, selection=None):
+def row(label, rows, swings_up_from_rest, selection=None):
     mismatched = rows[1:]
     below = [r for r in mismatched if float(r["score"]) < TARGET]
     nominal = float(rows[0]["score"])
@@ -55,7 +55,7 @@ def row(label, rows, starts_from_rest, selection=None):
             "plants_below": len(below), "worst": f"{min(float(r['score']) for r in mismatched):.3f}",
             "omega_x0.8": f"{omega:.3f}", "nominal": f"{nominal:.4f}",
             "episodes_off_track": sum(int(r["short_episodes"]) for r in mismatched),
-            "starts_from_rest": starts_from_rest, "meets_target": meets and starts_from_rest,
+            "swings_up_from_rest": swings_up_from_rest, "meets_target": meets and swings_up_from_rest,
             "below": "; ".join(f"{r['plant']} {float(r['score']):.3f}" for r in below)}
 
 
@@ -87,13 +87,13 @@ def main():
         w.writerows(rows)
     with open(a.out + ".md", "w") as f:
         f.write(f"**{prefix}…** (test grid, clean plant; target: every plant >= {TARGET}, nominal within {LOSS} of "
-                f"{NOMINAL_REFERENCE}, and a start from rest)\n\n")
+                f"{NOMINAL_REFERENCE}, and a swing-up from rest)\n\n")
         f.write("| policy | best selection score | plants below 0.85 (of 27) | worst | ω ×0.8 | nominal | "
-                "episodes off the track | starts from rest | meets the target |\n|---|---|---|---|---|---|---|---|---|\n")
+                "episodes off the track | swings up from rest | meets the target |\n|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             f.write(f"| {r['policy']} | {r['best_selection_score'] or '–'} | {r['plants_below']} | {r['worst']} | "
                     f"{r['omega_x0.8']} | {r['nominal']} | {r['episodes_off_track']} | "
-                    f"{'yes' if r['starts_from_rest'] else 'no'} | {'**yes**' if r['meets_target'] else 'no'} |\n")
+                    f"{'yes' if r['swings_up_from_rest'] else 'no'} | {'**yes**' if r['meets_target'] else 'no'} |\n")
     print(open(a.out + ".md").read())
 
 
