@@ -239,7 +239,9 @@ for s in 4 5 6 7 8 9 10; do
     --set dqn.learning_rate=3e-4 --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$selrest"
   grid fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s --set task.measurement_noise_sigma_theta=0
 done
-cp "$runs/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6/best.pb" "$out/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s6/"
+for s in 5 6 8; do  # seed 6 meets the target alone; 8, 5 and 6 are choice B's ensemble
+  cp "$runs/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s/best.pb" "$out/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s/"
+done
 # The seven seeds, and three choices among them fixed before seeds 7-10 were scored: the best
 # best_selection_score, the ensemble of the three best by it, the ensemble of all seven.
 /usr/bin/python3 "$out/recipe_seeds.py" --dqn "$dqn" --runs "$runs" --out "$out/recipe-seeds" \
