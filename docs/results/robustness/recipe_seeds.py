@@ -52,8 +52,8 @@ def row(label, rows, swings_up_from_rest, selection=None):
     omega = next(float(r["score"]) for r in mismatched if r["plant"] == "omega x0.8")
     meets = not below and NOMINAL_REFERENCE - nominal <= LOSS
     return {"policy": label, "best_selection_score": "" if selection is None else f"{selection:.4f}",
-            "plants_below": len(below), "worst": f"{min(float(r['score']) for r in mismatched):.3f}",
-            "omega_x0.8": f"{omega:.3f}", "nominal": f"{nominal:.4f}",
+            "plants_below": len(below), "worst": f"{min(float(r['score']) for r in mismatched):.4f}",
+            "omega_x0.8": f"{omega:.4f}", "nominal": f"{nominal:.4f}",
             "episodes_off_track": sum(int(r["short_episodes"]) for r in mismatched),
             "swings_up_from_rest": swings_up_from_rest, "meets_target": meets and swings_up_from_rest,
             "below": "; ".join(f"{r['plant']} {float(r['score']):.3f}" for r in below)}
