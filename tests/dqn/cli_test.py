@@ -159,7 +159,9 @@ _, ens3_bad, ens3_ties = dqn_checkpoint.compare_trajectory(ens3, traj_e3, tie=0.
 check(ens3_bad == 0, "python ensemble of three = C++ ensemble of three, to the bit")
 rob_e = os.path.join(a.work, "rob-ensemble")
 run("robustness", "--checkpoint", best_a, "--checkpoint", os.path.join(ra, "last.pb"), "--out", rob_e)
-check("ensemble of" in open(os.path.join(rob_e, "robustness.md")).read(), "the ensemble's report names its files")
+rob_md = open(os.path.join(rob_e, "robustness.md")).read()
+check("ensemble of" in rob_md, "the ensemble's report names its files")
+check("from rest (x = 0" in rob_md, "the report says what the policy does from rest")
 p = run("eval", "--checkpoint", best_a, "--checkpoint", best, expect=2)
 check("an ensemble needs networks of one layout" in p.stderr and "best.pb" in p.stderr,
       "an ensemble of two input layouts is refused naming the file")

@@ -16,6 +16,7 @@ csv="$tmp/rob/robustness.csv"
 awk -F, 'NR > 1 && $6 != 10 { exit 1 }' "$csv" || fail "$csv: every plant runs the protocol's 10 episodes"
 grep -q '^\*\*q10\*\*' "$tmp/q10.md" || fail "--label is the table's title"
 grep -q '| omega x1.2 |' "$tmp/rob/robustness.md" || fail "markdown table"
+grep -q 'does not swing up from' "$tmp/rob/robustness.md" || fail "the report says the table does not swing up from rest"
 # The nominal case is the plain evaluation of the table (same plant, same noise stream).
 score=$("$qlearn" eval --checkpoint "$tmp/q10/qtable_best.bin" | /usr/bin/python3 -c 'import json,sys; print("%.6f" % json.load(sys.stdin)["score"])')
 nominal=$(awk -F, '$2 == "nominal" { print $3 }' "$csv")

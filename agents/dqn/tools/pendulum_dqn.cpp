@@ -191,8 +191,10 @@ int cmd_robustness(const std::vector<std::string>& checkpoints, const std::strin
   const auto results = dqn::evaluate_policy_on_cases(policy.nets(), policy.layout,
                                                       experiment::load_robustness_grid(grid).cases(), rc.env, rc.eval);
   if (label.empty()) label = policy.describe(checkpoints);
-  experiment::write_robustness_report(out, results, label);
-  fmt::print("{}", experiment::robustness_markdown(results, label));
+  // The grid starts at ±10° like the protocol; the configured plant from rest as well.
+  const std::string rest = experiment::describe(dqn::check_rest_start(policy.nets(), policy.layout, rc.env));
+  experiment::write_robustness_report(out, results, label, rest);
+  fmt::print("{}", experiment::robustness_markdown(results, label, rest));
   return 0;
 }
 

@@ -164,19 +164,21 @@ std::string robustness_csv(const std::vector<CaseResult>& results) {
   return out;
 }
 
-std::string robustness_markdown(const std::vector<CaseResult>& results, const std::string& title) {
+std::string robustness_markdown(const std::vector<CaseResult>& results, const std::string& title,
+                                const std::string& note) {
   std::string out = fmt::format("**{}**\n\n| plant | score | worst episode | episodes cut short |\n|---|---|---|---|\n", title);
   for (const auto& r : results)
     out += fmt::format("| {} | {:.3f} | {:.3f} | {} of {} |\n", r.plant.name, r.result.score, r.min_return,
                        r.short_episodes, r.result.episodes.size());
+  if (!note.empty()) out += "\n" + note + "\n";
   return out;
 }
 
 void write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
-                             const std::string& title) {
+                             const std::string& title, const std::string& note) {
   std::filesystem::create_directories(dir);
   base::write_file_atomically(dir / "robustness.csv", robustness_csv(results));
-  base::write_file_atomically(dir / "robustness.md", robustness_markdown(results, title));
+  base::write_file_atomically(dir / "robustness.md", robustness_markdown(results, title, note));
 }
 
 RobustnessGrid load_robustness_grid(const std::string& file) {

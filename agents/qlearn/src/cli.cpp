@@ -345,8 +345,10 @@ int cmd_robustness(const RobustnessArgs& a) {
                                                  [&](const sim::Observation& o) { return agent.greedy(o); });
   const std::string label =
       !a.label.empty() ? a.label : fmt::format("{} (step {})", a.checkpoint, agent.progress().steps);
-  experiment::write_robustness_report(a.out, results, label);
-  fmt::print("{}", experiment::robustness_markdown(results, label));
+  // The grid starts at ±10° like the protocol; the configured plant from rest as well.
+  const std::string rest = experiment::describe(check_rest_start(agent));
+  experiment::write_robustness_report(a.out, results, label, rest);
+  fmt::print("{}", experiment::robustness_markdown(results, label, rest));
   return 0;
 }
 

@@ -80,12 +80,14 @@ inline std::vector<CaseResult> evaluate_grid(const RobustnessGrid& grid, const e
 // plants runs on one plant, a daemon's included.
 void drop_training_only_keys(YAML::Node& root);
 
-// robustness.csv (group,plant,score,min_return,short_episodes,episodes) and a Markdown table.
+// robustness.csv (group,plant,score,min_return,short_episodes,episodes) and a Markdown table,
+// followed by `note` (a paragraph, e.g. the policy's describe(RestCheck)) if given.
 std::string robustness_csv(const std::vector<CaseResult>& results);
-std::string robustness_markdown(const std::vector<CaseResult>& results, const std::string& title);
+std::string robustness_markdown(const std::vector<CaseResult>& results, const std::string& title,
+                                const std::string& note = "");
 // `dir`/robustness.csv and `dir`/robustness.md (created if missing), written atomically.
 void write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
-                             const std::string& title);
+                             const std::string& title, const std::string& note = "");
 // The grid of `--grid FILE` (read strictly, errors name the file), or the default one.
 RobustnessGrid load_robustness_grid(const std::string& file);
 
