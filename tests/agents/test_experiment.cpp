@@ -223,3 +223,35 @@ TEST_CASE("agents: base config: errors name the file and the dotted key, overrid
   CHECK_THROWS_WITH(base::load_config(d / "missing.yaml"), Catch::Contains("missing.yaml"));
   CHECK_THROWS_WITH(base::load_config(d / "a.yaml", {"novalue"}), Catch::Contains("novalue"));
 }
+
+TEST_CASE("agents: the rest check starts at exact rest, one encoder count and one centimetre off, without noise") {
+  env::EnvironmentSpec spec;
+  spec.task.measurement_noise_sigma_theta = 0.0175;  // dropped by noise_free_twin
+  spec.action_noise_percent = 5.0;
+  spec.endpoint = "tcp://127.0.0.1:9";  // a daemon: the check never runs there
+  const env::EnvironmentSpec twin = env::noise_free_twin(spec);
+  CHECK(twin.in_process());
+  CHECK(twin.task.measurement_noise_sigma_theta == 0.0);
+  CHECK(twin.action_noise_percent == 0.0);
+  auto env = env::make_environment(twin);
+  // 0 V throughout: exact rest stays exact rest (reward 0), a count off the pendulum swings by a
+  // count (a tiny positive reward, the same either side), a centimetre off the cart sits still
+  // (the position penalty alone).
+  int begun = 0;
+  const auto r = experiment::check_rest_start(
+      *env, env->task().episode_steps, [](const sim::Observation&) { return 1; }, [&] { ++begun; },
+      env->plant().dt());
+  REQUIRE(r.returns.size() == 5);
+  CHECK(begun == 5);
+  CHECK(r.returns[0] == 0.0);
+  CHECK(r.returns[1] > 0.0);
+  CHECK(r.returns[1] < 1e-5);
+  CHECK(r.returns[1] == r.returns[2]);
+  const double penalty = -std::pow(0.01 / spec.task.x0, 2);
+  CHECK(std::fabs(r.returns[3] - penalty) < 1e-15);
+  CHECK(r.returns[4] == r.returns[3]);
+  CHECK(r.failed() == 5);
+  CHECK_FALSE(r.swings_up());
+  CHECK(experiment::describe(r).rfind("warning: ", 0) == 0);
+  CHECK(experiment::describe(experiment::RestCheck{{0.9, 0.9, 0.9, 0.9, 0.1}}).rfind("from rest", 0) == 0);
+}
