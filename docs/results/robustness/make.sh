@@ -233,19 +233,24 @@ done
 # Seed 4 of the 256x256 run again, with best.pb chosen on validation-grid-rest.yaml (the same plants
 # and a start from rest): the training is the same (a selection only adds evaluations).
 selrest="eval.selection={factors: [0.85, 1.15], action_delay_s: [0.0075, 0.0175], measurement_noise_sigma_theta: [0.005, 0.0125], theta0_deg: [[20, 5], [-5, -20], [0, 0]], start_x: [-0.05, 0.05]}"
-# Seeds 5 to 10 with that selection too (7 to 10 to measure how often the recipe meets the target).
-for s in 4 5 6 7 8 9 10; do
+# Seeds 5 to 13 with that selection too (7 to 13 to measure how often the recipe meets the target).
+for s in 4 5 6 7 8 9 10 11 12 13; do
   train fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s "${act16[@]}" --set dqn.total_timesteps=600000 \
     --set dqn.learning_rate=3e-4 --set 'dqn.net_arch=[256,256]' --set seed=$s --set "$selrest"
   grid fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s --set task.measurement_noise_sigma_theta=0
 done
-for s in 5 6 8; do  # seed 6 meets the target alone; 8, 5 and 6 are choice B's ensemble
+for s in 5 6 8 11; do  # seeds 6 and 11 meet the target alone; 8, 5 and 6 are choice B's ensemble
   cp "$runs/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s/best.pb" "$out/fast-rand-hist16-act-selrest-lr3e4-net256-600k-s$s/"
 done
 # The seven seeds, and three choices among them fixed before seeds 7-10 were scored: the best
 # best_selection_score, the ensemble of the three best by it, the ensemble of all seven.
 /usr/bin/python3 "$out/recipe_seeds.py" --dqn "$dqn" --runs "$runs" --out "$out/recipe-seeds" \
   fast-rand-hist16-act-selrest-lr3e4-net256-600k-s{4,5,6,7,8,9,10}
+# The replication: the same choices on three fresh seeds, and on all ten.
+/usr/bin/python3 "$out/recipe_seeds.py" --dqn "$dqn" --runs "$runs" --out "$out/recipe-seeds-11-13" \
+  fast-rand-hist16-act-selrest-lr3e4-net256-600k-s{11,12,13}
+/usr/bin/python3 "$out/recipe_seeds.py" --dqn "$dqn" --runs "$runs" --out "$out/recipe-seeds-4-13" \
+  fast-rand-hist16-act-selrest-lr3e4-net256-600k-s{4,5,6,7,8,9,10,11,12,13}
 # Ensembles (the sum of the networks' Q-values) of 1-3 of the eight lr 3e-4 policies, ranked on
 # validation-grid-rest.yaml.
 /usr/bin/python3 "$out/ensembles.py" --dqn "$dqn" --runs "$runs" --out "$out/ensembles.csv" --max-size 3 \

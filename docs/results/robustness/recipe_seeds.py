@@ -71,6 +71,7 @@ def main():
     ranked = sorted(a.runs_, key=lambda r: -sel[r])
     # The seeds by what tells them apart (their names' common beginning said once, in OUT.md's title).
     prefix = os.path.commonprefix(a.runs_) if len(a.runs_) > 1 else ""
+    prefix = prefix.rstrip("0123456789")  # s11, s12, s13: the seeds' numbers whole
     short = {r: r[len(prefix):] or r for r in a.runs_}
     rows = [row(short[r], read_grid(os.path.join(a.runs, r, "robustness", "robustness.csv")), starts(a.dqn, [pb[r]]), sel[r])
             for r in a.runs_]
