@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <stdexcept>
 
 #include "pendulum/base/config.hpp"
@@ -287,12 +286,10 @@ TrainResult train(const TrainOptions& opt) {
 
   save_last();
   // Whether best.pb swings up from rest, which no evaluation of the protocol's default tries.
-  std::optional<experiment::RestCheck> rest;
   if (fs::exists(folder->file("best.pb"))) {
     const v1::DqnCheckpoint best = read_checkpoint(folder->file("best.pb"));
     const nn::Mlp net = network_from_proto(best.network(), folder->file("best.pb").string());
-    rest = check_rest_start({&net}, c.input_layout(), rc.env);
-    result.best_rest_returns = rest->returns;
+    result.best_rest = check_rest_start({&net}, c.input_layout(), rc.env);
   }
   experiment::Json summary;
   summary.set("agent", std::string("dqn"))
@@ -317,7 +314,8 @@ TrainResult train(const TrainOptions& opt) {
   if (rc.selection)
     summary.set("selection_plants", std::int64_t(rc.selection->cases().size()))
         .set("best_selection_score", k.best_selection_score);
-  if (rest) summary.set("best_rest_returns", rest->returns).set("best_swings_up_from_rest", rest->swings_up());
+  if (const auto& rest = result.best_rest)
+    summary.set("best_rest_returns", rest->returns).set("best_swings_up_from_rest", rest->swings_up());
   folder->write_summary(summary);
   log.line(wall(), fmt::format("done: {} steps, {} episodes, best {:.4f} at step {}", k.total_steps, k.episodes,
                                k.best_score, k.best_step));

@@ -135,8 +135,7 @@ int cmd_train(const std::string& config, const std::string& run_dir, const std::
   }
   fmt::print("best score {:.4f} at step {} ({} steps, {} episodes, {:.1f} s); run folder {}\n", r.best_score,
              r.best_step, r.total_steps, r.episodes, r.wall_s, opt.run_dir.string());
-  if (!r.best_rest_returns.empty())  // none without best.pb (no evaluation ran)
-    fmt::print("best.pb: {}\n", experiment::describe({r.best_rest_returns}));
+  if (r.best_rest) fmt::print("best.pb: {}\n", experiment::describe(*r.best_rest));  // none without best.pb
   return 0;
 }
 
@@ -193,8 +192,7 @@ int cmd_robustness(const std::vector<std::string>& checkpoints, const std::strin
   if (label.empty()) label = policy.describe(checkpoints);
   // The grid starts at ±10° like the protocol; the configured plant from rest as well.
   const std::string rest = experiment::describe(dqn::check_rest_start(policy.nets(), policy.layout, rc.env));
-  experiment::write_robustness_report(out, results, label, rest);
-  fmt::print("{}", experiment::robustness_markdown(results, label, rest));
+  fmt::print("{}", experiment::write_robustness_report(out, results, label, rest));
   return 0;
 }
 

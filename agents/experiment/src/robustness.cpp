@@ -174,11 +174,13 @@ std::string robustness_markdown(const std::vector<CaseResult>& results, const st
   return out;
 }
 
-void write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
-                             const std::string& title, const std::string& note) {
+std::string write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
+                                    const std::string& title, const std::string& note) {
   std::filesystem::create_directories(dir);
   base::write_file_atomically(dir / "robustness.csv", robustness_csv(results));
-  base::write_file_atomically(dir / "robustness.md", robustness_markdown(results, title, note));
+  std::string markdown = robustness_markdown(results, title, note);
+  base::write_file_atomically(dir / "robustness.md", markdown);
+  return markdown;
 }
 
 RobustnessGrid load_robustness_grid(const std::string& file) {

@@ -347,8 +347,7 @@ int cmd_robustness(const RobustnessArgs& a) {
       !a.label.empty() ? a.label : fmt::format("{} (step {})", a.checkpoint, agent.progress().steps);
   // The grid starts at ±10° like the protocol; the configured plant from rest as well.
   const std::string rest = experiment::describe(check_rest_start(agent));
-  experiment::write_robustness_report(a.out, results, label, rest);
-  fmt::print("{}", experiment::robustness_markdown(results, label, rest));
+  fmt::print("{}", experiment::write_robustness_report(a.out, results, label, rest));
   return 0;
 }
 

@@ -18,18 +18,13 @@ import csv
 import json
 import os
 import subprocess
+import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ensembles import scores  # noqa: E402  (the grid of an ensemble of run folders' best.pb)
+
 TARGET, LOSS, NOMINAL_REFERENCE = 0.85, 0.02, 0.9367  # the quick preset's nominal policy
-
-
-def grid(dqn, checkpoints, work):
-    out = tempfile.mkdtemp(dir=work)
-    args = [dqn, "robustness", "--out", out, "--set", "task.measurement_noise_sigma_theta=0"]
-    for c in checkpoints:
-        args += ["--checkpoint", c]
-    subprocess.run(args, capture_output=True, check=True)
-    return read_grid(os.path.join(out, "robustness.csv"))
 
 
 def read_grid(path):
@@ -80,8 +75,7 @@ def main():
                                ("B: ensemble of the 3 best (" + " + ".join(short[m] for m in ranked[:3]) + ")",
                                 ranked[:3]),
                                (f"C: ensemble of all {len(ranked)}", ranked)):
-            cks = [pb[m] for m in members]
-            rows.append(row(label, grid(a.dqn, cks, work), starts(a.dqn, cks)))
+            rows.append(row(label, scores(a.dqn, a.runs, members, None, work), starts(a.dqn, [pb[m] for m in members])))
     with open(a.out + ".csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()

@@ -7,9 +7,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
-#include <vector>
+#include <optional>
 
 #include "pendulum/dqn/config.hpp"
+#include "pendulum/experiment/protocol.hpp"
 #include "pendulum/nn/mlp.hpp"
 
 namespace pendulum::dqn {
@@ -34,9 +35,9 @@ struct TrainResult {
   std::int64_t total_steps = 0;
   std::int64_t episodes = 0;
   double wall_s = 0.0;
-  // best.pb's experiment::check_rest_start (also in summary.json); empty without best.pb (no
+  // best.pb's experiment::check_rest_start (also in summary.json); none without best.pb (no
   // evaluation ran).
-  std::vector<double> best_rest_returns;
+  std::optional<experiment::RestCheck> best_rest;
 };
 
 // Throws base::ConfigError / std::runtime_error with a message naming the file at fault.
