@@ -11,17 +11,6 @@
 
 namespace sim = pendulum::sim;
 
-// What a step of the full model does with the cart, from its velocity before and after (in units
-// of the tanh's width, 1/dry_sharpness): the kinds sim/README.md breaks the cost down by.
-enum Kind { kOutside, kReversal, kBreakaway, kStop, kHeld, kKinds };
-static Kind kind_of(double u0, double u1) {
-  const bool stuck0 = std::fabs(u0) < 2.0, stuck1 = std::fabs(u1) < 2.0;
-  if (stuck0 && stuck1) return kHeld;
-  if (stuck0) return kBreakaway;
-  if (stuck1) return kStop;
-  return u0 * u1 < 0.0 ? kReversal : kOutside;  // no sign change: the band was not crossed
-}
-
 // A swing-up-like action pattern so that the cart crosses xdot = 0 (the stiff, expensive case)
 // about as often as in training; the state is recycled to stay on the track. Counters: right-hand
 // sides per step, overall and per kind of step (rhs_<kind>; share_<kind> is its share of steps).
@@ -30,14 +19,14 @@ static void BM_Step(benchmark::State& bench, sim::ModelKind kind, sim::Integrato
   const sim::Simulator simulator(p, tol);
   sim::State s{};
   long k = 0, evaluations = 0;
-  long kind_steps[kKinds] = {}, kind_evaluations[kKinds] = {};
+  long kind_steps[sim::kCartStepKinds] = {}, kind_evaluations[sim::kCartStepKinds] = {};
   for (auto _ : bench) {
     const int a = int((k / 4) % 3) - 1;  // hold each action 4 steps: -1, 0, +1, ...
     sim::StepStats stats;
-    const double u0 = s.xdot * p.dry_sharpness;
+    const double xdot0 = s.xdot;
     s = simulator.step(s, a * p.U, 0.0, &stats);
     evaluations += stats.rhs_evaluations;
-    const Kind c = kind_of(u0, s.xdot * p.dry_sharpness);
+    const int c = int(sim::cart_step(p, xdot0, s.xdot));
     ++kind_steps[c];
     kind_evaluations[c] += stats.rhs_evaluations;
     if (std::fabs(s.x) > 0.36 || !std::isfinite(s.x)) s = {};
@@ -46,11 +35,11 @@ static void BM_Step(benchmark::State& bench, sim::ModelKind kind, sim::Integrato
   }
   bench.counters["rhs_per_step"] = benchmark::Counter(double(evaluations) / double(k));
   if (kind != sim::ModelKind::full) return;
-  static const char* names[kKinds] = {"outside", "reversal", "breakaway", "stop", "held"};
-  for (int c = 0; c < kKinds; ++c) {
+  for (int c = 0; c < sim::kCartStepKinds; ++c) {
     if (kind_steps[c] == 0) continue;
-    bench.counters[std::string("rhs_") + names[c]] = double(kind_evaluations[c]) / double(kind_steps[c]);
-    bench.counters[std::string("share_") + names[c]] = double(kind_steps[c]) / double(k);
+    const std::string name = sim::cart_step_name(sim::CartStep(c));
+    bench.counters["rhs_" + name] = double(kind_evaluations[c]) / double(kind_steps[c]);
+    bench.counters["share_" + name] = double(kind_steps[c]) / double(k);
   }
 }
 BENCHMARK_CAPTURE(BM_Step, switched, sim::ModelKind::full, sim::IntegratorTolerance{})

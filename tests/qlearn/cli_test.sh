@@ -35,5 +35,14 @@ b = json.loads(lines[0])
 for k in ("basic_steps_per_s", "full_steps_per_s", "full_integrator_only_steps_per_s", "full_rhs_per_step"):
     assert b[k] > 0, (k, b)
 assert b["basic_steps_per_s"] > 10 * b["full_steps_per_s"], b
+# The breakdown by kind of step covers every step and adds up to the overall count of right-hand
+# sides; crossing the friction band costs more than a step outside it.
+kinds = b["full_integrator_by_kind"]
+assert set(kinds) == {"outside", "reversal", "breakaway", "stop", "held"}, kinds
+assert abs(sum(k["share"] for k in kinds.values()) - 1) < 1e-3, kinds
+total = sum(k["share"] * k["rhs_per_step"] for k in kinds.values())
+assert abs(total - b["full_rhs_per_step"]) < 1e-3 * b["full_rhs_per_step"], (total, b)
+assert kinds["reversal"]["share"] > 0 and kinds["reversal"]["rhs_per_step"] > 2 * kinds["outside"]["rhs_per_step"], kinds
+assert all(k["substeps_per_step"] >= 1 for k in kinds.values() if k["share"] > 0), kinds
 PY
 echo "cli ok"

@@ -431,6 +431,9 @@ struct RecordingFullTwin {
 
 struct IntegratorFigures {
   double steps_per_s, rhs_per_step;
+  // Per kind of step (sim::CartStep): share of the steps, right-hand sides and sub-steps per step.
+  // The inputs are the same on every repeat, so these are too.
+  double share[sim::kCartStepKinds], rhs[sim::kCartStepKinds], substeps[sim::kCartStepKinds];
 };
 
 // The integrator alone on the inputs of a full-model training run (the timed run's own: same
@@ -449,23 +452,35 @@ IntegratorFigures bench_full_integrator(const RunConfig& c) {
     agent.train(env, eval_env, TrainHooks{});
   }
   const sim::Simulator simulator(c.model);
-  long rhs = 0;
-  double sink = 0.0;
+  std::vector<sim::StepStats> stats(states.size());
+  std::vector<double> xdot_after(states.size());
   const double t0 = thread_cpu_s();
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    sim::StepStats stats;
-    sink += simulator.step(states[i], voltages[i], 0.0, &stats).x;
-    rhs += stats.rhs_evaluations;
-  }
+  for (std::size_t i = 0; i < states.size(); ++i) xdot_after[i] = simulator.step(states[i], voltages[i], 0.0, &stats[i]).xdot;
   const double t1 = thread_cpu_s();
-  volatile double keep = sink;  // the loop's results are used, so it is not optimised away
-  (void)keep;
+
+  long rhs = 0, kind_steps[sim::kCartStepKinds] = {}, kind_rhs[sim::kCartStepKinds] = {},
+       kind_substeps[sim::kCartStepKinds] = {};
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const int k = int(sim::cart_step(c.model, states[i].xdot, xdot_after[i]));
+    rhs += stats[i].rhs_evaluations;
+    ++kind_steps[k];
+    kind_rhs[k] += stats[i].rhs_evaluations;
+    kind_substeps[k] += stats[i].accepted_substeps + stats[i].rejected_substeps;
+  }
   const double n = double(states.size());
-  return {n / (t1 - t0), double(rhs) / n};
+  IntegratorFigures f{n / (t1 - t0), double(rhs) / n, {}, {}, {}};
+  for (int k = 0; k < sim::kCartStepKinds; ++k) {
+    const double m = std::max(1.0, double(kind_steps[k]));
+    f.share[k] = double(kind_steps[k]) / n;
+    f.rhs[k] = double(kind_rhs[k]) / m;
+    f.substeps[k] = double(kind_substeps[k]) / m;
+  }
+  return f;
 }
 
 int cmd_bench(const BenchArgs& a) {
   std::vector<double> basic, basic_min, env_only, full, full_integrator, full_rhs;
+  IntegratorFigures integrator{};
   const auto nb = std::uint64_t(a.basic_steps), nf = std::uint64_t(a.full_steps);
   for (int i = 0; i < a.repeats; ++i) {
     RunConfig c = bench_config(sim::ModelKind::basic, nb);
@@ -475,18 +490,23 @@ int cmd_bench(const BenchArgs& a) {
     env_only.push_back(bench_environment(c, nb));
     const RunConfig f = bench_config(sim::ModelKind::full, nf);
     full.push_back(bench_training(f));
-    const IntegratorFigures integrator = bench_full_integrator(f);
+    integrator = bench_full_integrator(f);
     full_integrator.push_back(integrator.steps_per_s);
     full_rhs.push_back(integrator.rhs_per_step);
   }
+  std::string by_kind;
+  for (int k = 0; k < sim::kCartStepKinds; ++k)
+    by_kind += fmt::format("{}\"{}\": {{\"share\": {:.6g}, \"rhs_per_step\": {:.6g}, \"substeps_per_step\": {:.6g}}}",
+                           k ? ", " : "", sim::cart_step_name(sim::CartStep(k)), integrator.share[k],
+                           integrator.rhs[k], integrator.substeps[k]);
   std::printf(
       "{\"basic_steps_per_s\": %.4g, \"basic_steps_per_s_epsilon_min\": %.4g, "
       "\"basic_env_only_steps_per_s\": %.4g, \"full_steps_per_s\": %.4g, "
       "\"full_integrator_only_steps_per_s\": %.4g, \"full_rhs_per_step\": %.4g, \"repeats\": %d, "
       "\"basic_steps\": %llu, \"full_steps\": %llu, \"statistic\": \"median\", \"clock\": \"thread_cpu\", "
-      "\"basic_grid\": \"10-bin\", \"full_grid\": \"50-bin\"}\n",
+      "\"basic_grid\": \"10-bin\", \"full_grid\": \"50-bin\", \"full_integrator_by_kind\": {%s}}\n",
       median(basic), median(basic_min), median(env_only), median(full), median(full_integrator),
-      median(full_rhs), a.repeats, (unsigned long long)nb, (unsigned long long)nf);
+      median(full_rhs), a.repeats, (unsigned long long)nb, (unsigned long long)nf, by_kind.c_str());
   return 0;
 }
 

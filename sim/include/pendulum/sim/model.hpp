@@ -100,6 +100,24 @@ struct StepStats {
   int rejected_substeps = 0;
 };
 
+// What a step of the full model does with the cart, from its velocity before and after in units
+// of the dry friction's tanh width (u = dry_sharpness * xdot, |u| < 2 counting as stuck): the kinds
+// sim/README.md breaks the integrator's cost down by (bench_sim, pendulum-qlearn bench).
+enum class CartStep { outside, reversal, breakaway, stop, held };
+inline constexpr int kCartStepKinds = 5;
+inline const char* cart_step_name(CartStep k) {
+  static const char* const names[kCartStepKinds] = {"outside", "reversal", "breakaway", "stop", "held"};
+  return names[int(k)];
+}
+inline CartStep cart_step(const Parameters& p, double xdot_before, double xdot_after) {
+  const double u0 = xdot_before * p.dry_sharpness, u1 = xdot_after * p.dry_sharpness;
+  const bool stuck0 = std::fabs(u0) < 2.0, stuck1 = std::fabs(u1) < 2.0;
+  if (stuck0 && stuck1) return CartStep::held;
+  if (stuck0) return CartStep::breakaway;
+  if (stuck1) return CartStep::stop;
+  return u0 * u1 < 0.0 ? CartStep::reversal : CartStep::outside;  // no sign change: the band was not crossed
+}
+
 // One semi-implicit Euler step of the basic model (docs/model.md) from the state, sin_cos of its
 // angle and the cart force: the one implementation behind Simulator's basic model and the
 // agents' fast twin (which keeps the sine and cosine of the observation for the next step).
