@@ -455,7 +455,8 @@ IntegratorFigures bench_full_integrator(const RunConfig& c) {
   std::vector<sim::StepStats> stats(states.size());
   std::vector<double> xdot_after(states.size());
   const double t0 = thread_cpu_s();
-  for (std::size_t i = 0; i < states.size(); ++i) xdot_after[i] = simulator.step(states[i], voltages[i], 0.0, &stats[i]).xdot;
+  for (std::size_t i = 0; i < states.size(); ++i)
+    xdot_after[i] = simulator.step(states[i], voltages[i], 0.0, &stats[i]).xdot;
   const double t1 = thread_cpu_s();
 
   long rhs = 0, kind_steps[sim::kCartStepKinds] = {}, kind_rhs[sim::kCartStepKinds] = {},
