@@ -20,7 +20,7 @@ qlearning:
   limits: {xdot: 1.0, cos_theta: 1.0, sin_theta: 1.0, thetadot: 12.0}
   alpha: 0.1
   gamma: 0.95
-  episodes: 7000000
+  episodes: 8000000
   total_steps: 5600000000
   epsilon_min: 0.1
   epsilon_decay_fraction: 0.1
