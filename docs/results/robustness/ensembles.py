@@ -26,7 +26,12 @@ def scores(dqn, runs, members, grid, work):
     for m in members:
         args += ["--checkpoint", os.path.join(runs, m, "best.pb")]
     subprocess.run(args, capture_output=True, check=True)
-    with open(os.path.join(out, "robustness.csv")) as f:
+    return read_grid(os.path.join(out, "robustness.csv"))
+
+
+def read_grid(path):
+    """The rows of a robustness.csv."""
+    with open(path) as f:
         return list(csv.DictReader(f))
 
 

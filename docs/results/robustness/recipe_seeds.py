@@ -22,14 +22,9 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ensembles import scores  # noqa: E402  (the grid of an ensemble of run folders' best.pb)
+from ensembles import read_grid, scores  # noqa: E402  (robustness.csv; the grid of an ensemble of best.pb)
 
 TARGET, LOSS, NOMINAL_REFERENCE = 0.85, 0.02, 0.9367  # the quick preset's nominal policy
-
-
-def read_grid(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
 
 
 def starts(dqn, checkpoints):

@@ -88,7 +88,7 @@ std::string robustness_markdown(const std::vector<CaseResult>& results, const st
 // `dir`/robustness.csv and `dir`/robustness.md (created if missing), written atomically; returns
 // the Markdown (for the command's output).
 std::string write_robustness_report(const std::filesystem::path& dir, const std::vector<CaseResult>& results,
-                             const std::string& title, const std::string& note = "");
+                                    const std::string& title, const std::string& note = "");
 // The grid of `--grid FILE` (read strictly, errors name the file), or the default one.
 RobustnessGrid load_robustness_grid(const std::string& file);
 
